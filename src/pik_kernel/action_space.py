@@ -23,6 +23,7 @@ from torch import Tensor
 from torch.quasirandom import SobolEngine
 
 from puzzles import Action, Puzzle
+from puzzles.placement import snap_vertical
 
 __all__ = ["ActionSpace", "VTActionSpace"]
 
@@ -67,6 +68,20 @@ class ActionSpace(ABC):
     def legal_mask(self, actions: Sequence[Any]) -> np.ndarray:
         r"""Boolean array: which of ``actions`` are legal."""
 
+    def snap(self, actions: Sequence[Any], max_shift: float) -> list[Any | None]:
+        r"""Move illegal actions to a nearby legal one where the space knows how.
+
+        Args:
+            actions: ``n`` actions.
+            max_shift: How far an action may move (the space's units).
+
+        Returns:
+            ``n`` entries: the action if legal, else a legal replacement or ``None``. The base
+            class, and any space with ``max_shift <= 0``, only drops illegal actions.
+        """
+        mask = self.legal_mask(actions)
+        return [a if ok else None for a, ok in zip(actions, mask, strict=True)]
+
     @abstractmethod
     def _sobol_to_actions(self, U: Tensor) -> list[Any]:
         r"""Map ``n x sobol_dim`` points of the unit cube to actions."""
@@ -86,7 +101,7 @@ class ActionSpace(ABC):
         return self.encode([action])[0]
 
     def sobol_candidates(self, n: int, seed: int = 0, legal_only: bool = True,
-                         skip: int = 0) -> tuple[list[Any], Tensor]:
+                         skip: int = 0, snap: float = 0.0) -> tuple[list[Any], Tensor]:
         r"""Quasi-random candidate actions from a scrambled Sobol sequence.
 
         Args:
@@ -96,6 +111,8 @@ class ActionSpace(ABC):
             legal_only: Drop illegal candidates (default True).
             skip: Fast-forward the sequence by this many points first (to draw a fresh,
                 non-overlapping set from the same scrambled sequence).
+            snap: With ``legal_only``, move illegal points by up to this much to a legal one
+                (:meth:`snap`) instead of dropping them; 0 drops them.
 
         Returns:
             The candidate actions and their ``m x d`` encoding (``m <= n``).
@@ -108,8 +125,7 @@ class ActionSpace(ABC):
         U = engine.draw(int(n), dtype=torch.double)
         actions = self._sobol_to_actions(U)
         if legal_only:
-            mask = self.legal_mask(actions)
-            actions = [a for a, ok in zip(actions, mask, strict=True) if ok]
+            actions = [a for a in self.snap(actions, snap) if a is not None]
         X = self.encode(actions) if actions else torch.zeros(0, self.dim, dtype=self.dtype)
         return actions, X
 
@@ -169,6 +185,13 @@ class VTActionSpace(ActionSpace):
         if len(actions) == 0:
             return np.zeros(0, dtype=bool)
         return self.puzzle.legal_mask(actions)
+
+    def snap(self, actions: Sequence[Any], max_shift: float) -> list[Action | None]:
+        r"""Illegal placements move vertically onto the nearest surface
+        (:func:`puzzles.placement.snap_vertical`, ``max_shift`` in px; 0 drops them)."""
+        if max_shift <= 0:
+            return super().snap(actions, max_shift)
+        return snap_vertical(self.puzzle, actions, max_shift=max_shift)
 
     def _sobol_to_actions(self, U: Tensor) -> list[Action]:
         U = U.numpy()

@@ -6,7 +6,15 @@ point around that object's initial centre, in one of two shapes (``mode``):
 
 * ``"gaussian"`` (the default): an isotropic Gaussian (sd ``sigma``) around the centre;
 * ``"band"``: a vertical band over and under the object: ``x`` from a Gaussian (sd ``sigma``)
-  around the centre's ``x`` and ``y`` uniform over the world's height. This is the shape the
+  around the centre's ``x`` and ``y`` uniform over the world's height.
+* ``"extent"``: the same band, as wide as the object: ``x`` uniform over the object's initial
+  horizontal extent widened by half the tool's width on each side (every ``x`` where the tool
+  would overlap the object's span), plus Gaussian jitter (sd ``sigma``), and ``y`` uniform over
+  the world's height. A long object (a bridge span, a see-saw, a table top) is then covered
+  along its whole length, not only near its centre: in the reference SSUP runs the Bridge
+  placements lie at ``x`` 166-285 under a span covering 122-299 (centre 210), and the SeeSaw
+  ones at 237-346 under a plank covering 220-420; a Gaussian around the centre rarely reaches
+  the ends. This is the shape the
   reference SSUP runs imply: in ``ssup_full.csv`` (Allen et al.'s model runs, Basic level, 440
   placements) ``x`` stays within 66-102 px (5-95 %) of a ball at ``x = 100`` while ``y`` spreads
   over 255-536 px above the ball at ``y = 215``, which an isotropic Gaussian of any one spread
@@ -31,26 +39,44 @@ from dataclasses import dataclass
 import numpy as np
 
 from puzzles import Action, Puzzle
+from puzzles.placement import snap_vertical
 
-MODES = ("gaussian", "band")
+MODES = ("gaussian", "band", "extent")
 """The shapes of :class:`ObjectPrior` around an object."""
 
 _FIRST_BATCH, _MAX_BATCH = 4, 64  # draws checked at once: doubling from 4 up to 64
 
 
-def _first_legal(puzzle: Puzzle, tools: list[str], xy: np.ndarray) -> Action | None:
-    """The first legal ``Action(tools[i], *xy[i])`` (fast mask, exact confirmation), or None."""
+def _first_legal(puzzle: Puzzle, tools: list[str], xy: np.ndarray,
+                 snap: float = 0.0) -> Action | None:
+    """The first legal ``Action(tools[i], *xy[i])`` (fast mask, exact confirmation), or None.
+
+    With ``snap > 0`` an illegal draw is first moved onto the nearest surface within ``snap``
+    px (:func:`puzzles.placement.snap_vertical`)."""
     w, h = puzzle.width, puzzle.height
     inside = (xy[:, 0] > 0) & (xy[:, 0] < w) & (xy[:, 1] > 0) & (xy[:, 1] < h)
     actions = [Action(t, float(x), float(y)) for t, (x, y) in zip(tools, xy, strict=True)]
-    mask = np.zeros(len(actions), dtype=bool)
+    candidates: list[Action | None] = [None] * len(actions)
     idx = np.flatnonzero(inside)
     if idx.size:
-        mask[idx] = puzzle.legal_mask([actions[i] for i in idx])
-    for i in np.flatnonzero(mask):
-        if puzzle.is_legal(actions[i]):
-            return actions[i]
+        inner = [actions[i] for i in idx]
+        if snap > 0:
+            kept = snap_vertical(puzzle, inner, max_shift=snap)
+        else:
+            kept = [a if ok else None
+                    for a, ok in zip(inner, puzzle.legal_mask(inner), strict=True)]
+        for i, a in zip(idx, kept, strict=True):
+            candidates[i] = a
+    for a in candidates:
+        if a is not None and puzzle.is_legal(a):
+            return a
     return None
+
+
+def _half_width(puzzle: Puzzle, tool: str) -> float:
+    """Half the horizontal size of a tool (px, from its polygons' vertices)."""
+    xs = [x for part in puzzle.spec.tools[tool] for x, _ in part]
+    return (max(xs) - min(xs)) / 2
 
 
 @dataclass(frozen=True)
@@ -63,8 +89,11 @@ class ObjectPrior:
             or tool (the world is 600 px wide), so most ``"gaussian"`` samples land on, beside,
             above or below the chosen object.
         max_tries: object-based draws before falling back to uniform positions.
-        mode: ``"gaussian"`` (isotropic around the centre) or ``"band"`` (Gaussian in ``x``,
-            uniform in ``y``); see the module docstring.
+        mode: ``"gaussian"`` (isotropic around the centre), ``"band"`` (Gaussian in ``x``,
+            uniform in ``y``) or ``"extent"`` (uniform in ``x`` over the object's span, jittered
+            by ``sigma``, uniform in ``y``); see the module docstring.
+        snap: An illegal draw is moved vertically onto the nearest surface within this many
+            px (:func:`puzzles.placement.snap_vertical`) instead of being redrawn; 0 redraws.
 
     Raises:
         ValueError: an unknown ``mode``, a non-positive ``sigma`` or a negative ``max_tries``.
@@ -73,6 +102,7 @@ class ObjectPrior:
     sigma: float = 50.0
     max_tries: int = 200
     mode: str = "gaussian"
+    snap: float = 0.0
 
     def __post_init__(self) -> None:
         if self.mode not in MODES:
@@ -80,14 +110,74 @@ class ObjectPrior:
         if not (isinstance(self.sigma, (int, float)) and math.isfinite(self.sigma)
                 and self.sigma > 0):
             raise ValueError(f"ObjectPrior.sigma must be a positive number, got {self.sigma!r}")
+        if not (isinstance(self.snap, (int, float)) and math.isfinite(self.snap)
+                and self.snap >= 0):
+            raise ValueError(f"ObjectPrior.snap must be a non-negative number, got {self.snap!r}")
         if not isinstance(self.max_tries, int) or self.max_tries < 0:
             raise ValueError(
                 f"ObjectPrior.max_tries must be a non-negative integer, got {self.max_tries!r}")
+
+    def spans(self, puzzle: Puzzle) -> np.ndarray:
+        """``D x 2`` initial horizontal extents ``(xmin, xmax)`` of the dynamic objects."""
+        base = puzzle.baseline
+        if not base.boxes.size:
+            return np.array([[0.0, puzzle.width]])
+        return base.boxes[0][:, [0, 2]]
 
     def centres(self, puzzle: Puzzle) -> np.ndarray:
         """``D x 2`` initial centres of the dynamic objects."""
         base = puzzle.baseline
         return base.positions[0] if base.positions.size else np.full((1, 2), puzzle.width / 2)
+
+    def _points(self, puzzle: Puzzle, tools: list[str], rng: np.random.Generator) -> np.ndarray:
+        """``n x 2`` object-based placement points for ``n`` tools (before legality)."""
+        centres = self.centres(puzzle)
+        n = len(tools)
+        pick = rng.integers(len(centres), size=n)
+        xy = centres[pick] + rng.normal(0, self.sigma, (n, 2))
+        if self.mode == "extent":
+            spans = self.spans(puzzle)
+            pad = np.array([_half_width(puzzle, t) for t in tools])
+            lo, hi = spans[pick, 0] - pad, spans[pick, 1] + pad
+            xy[:, 0] += rng.uniform(lo, hi) - centres[pick, 0]
+        if self.mode in ("band", "extent"):
+            xy[:, 1] = rng.uniform(0, puzzle.height, size=n)
+        return xy
+
+    def sample_batch(self, puzzle: Puzzle, n: int, rng: np.random.Generator,
+                     max_draws: int | None = None) -> list[Action]:
+        r"""Up to ``n`` legal actions from the prior, drawn and checked in bulk.
+
+        Unlike :meth:`sample_many` there is no per-sample fallback to uniform positions and
+        legality is the fast :meth:`~puzzles.rollout.Puzzle.legal_mask` only: this is for
+        candidate sets (whose members are checked again when executed).
+
+        Args:
+            puzzle: the puzzle.
+            n: the number of actions wanted.
+            rng: the random generator.
+            max_draws: at most this many draws (default ``20 n``); fewer than ``n`` actions
+                are returned when the prior rarely lands on a legal placement.
+        """
+        names = puzzle.tool_names
+        max_draws = 20 * n if max_draws is None else max_draws
+        out: list[Action] = []
+        drawn = 0
+        while len(out) < n and drawn < max_draws:
+            m = min(max(2 * (n - len(out)), 16), max_draws - drawn)
+            drawn += m
+            tools = [names[i] for i in rng.integers(len(names), size=m)]
+            xy = self._points(puzzle, tools, rng)
+            inside = (xy[:, 0] > 0) & (xy[:, 0] < puzzle.width) & (xy[:, 1] > 0) & \
+                (xy[:, 1] < puzzle.height)
+            acts = [Action(t, float(x), float(y))
+                    for t, (x, y), ok in zip(tools, xy, inside, strict=True) if ok]
+            if self.snap > 0:
+                kept = [a for a in snap_vertical(puzzle, acts, max_shift=self.snap) if a]
+            else:
+                kept = [a for a, ok in zip(acts, puzzle.legal_mask(acts), strict=True) if ok]
+            out += kept[:n - len(out)]
+        return out
 
     def sample(
         self,
@@ -108,7 +198,6 @@ class ObjectPrior:
         Raises:
             RuntimeError: no legal placement was found.
         """
-        centres = self.centres(puzzle)
         names = puzzle.tool_names
         w, h = puzzle.width, puzzle.height
         drawn, batch = 0, _FIRST_BATCH
@@ -119,14 +208,12 @@ class ObjectPrior:
             if drawn < self.max_tries:
                 n = min(n, self.max_tries - drawn)
                 tools = tools[:n]
-                xy = centres[rng.integers(len(centres), size=n)] + rng.normal(0, self.sigma, (n, 2))
-                if self.mode == "band":
-                    xy[:, 1] = rng.uniform(0, h, size=n)
+                xy = self._points(puzzle, tools, rng)
             else:
                 xy = rng.uniform(0, [w, h], size=(n, 2))
             drawn += n
             if legal_only:
-                a = _first_legal(puzzle, tools, xy)
+                a = _first_legal(puzzle, tools, xy, self.snap if drawn <= self.max_tries else 0.0)
                 if a is not None:
                     return a
             else:

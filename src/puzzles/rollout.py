@@ -17,9 +17,8 @@ from typing import Any
 import numpy as np
 from pymunk._chipmunk import lib as _cp
 
-from puzzles import geometry
 from puzzles.spec import PuzzleSpec
-from puzzles.world import PLACEMENT_CHECK_STEP, Simulation
+from puzzles.world import PLACEMENT_CHECK_STEP, Simulation, ToolProbe
 
 ILLEGAL, SOLVED, UNSOLVED = "illegal", "solved", "unsolved"
 
@@ -247,7 +246,7 @@ class Puzzle:
         part; stepping once moves resting bodies by ~1e-10 px, so the answers agree except for
         placements that touch an object to within that distance.
         """
-        sim = self._checker
+        probes = self._probes
         out = []
         for action in actions:
             a = self.check_action(action)
@@ -257,24 +256,18 @@ class Puzzle:
                 and 0 < a.x < self.width
                 and 0 < a.y < self.height
             )
-            out.append(
-                ok
-                and not any(
-                    sim.overlaps(geometry.translate(p, a.x, a.y), step=False)
-                    for p in self.spec.tools[a.tool]
-                )
-            )
+            out.append(ok and not probes[a.tool].overlaps(a.x, a.y))
         return np.array(out, dtype=bool)
 
     @cached_property
-    def _checker(self) -> Simulation:
+    def _probes(self) -> dict[str, ToolProbe]:
         sim = self.new_simulation()
         sim.space.step(PLACEMENT_CHECK_STEP)
-        return sim
+        return {name: sim.probe(parts) for name, parts in self.spec.tools.items()}
 
     def __getstate__(self) -> dict:
         state = self.__dict__.copy()
-        state.pop("_checker", None)  # pymunk spaces with callbacks do not pickle
+        state.pop("_probes", None)  # pymunk spaces with callbacks do not pickle
         return state
 
     def run(

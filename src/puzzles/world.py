@@ -315,6 +315,10 @@ class Simulation:
             self.space.step(PLACEMENT_CHECK_STEP)
         return len(self.space.shape_query(probe)) > 0
 
+    def probe(self, parts: Sequence[Sequence[Sequence[float]]]) -> ToolProbe:
+        """A reusable overlap check of a tool's parts (relative to its placement point)."""
+        return ToolProbe(self, parts)
+
     def place_tool(self, parts: Sequence[Sequence[Sequence[float]]], x: float, y: float) -> bool:
         """Place a tool (convex parts relative to the placement point) if legal.
 
@@ -370,3 +374,29 @@ class Simulation:
                 if other is not None and not other.sensor and other.name != name:
                     found.add(other.name)
         return frozenset(found)
+
+
+class ToolProbe:
+    r"""Overlap checks of one tool at many placement points on an unchanging world.
+
+    :meth:`Simulation.overlaps` builds a new pymunk shape for every query; a probe builds one
+    sensor shape per part on a free body and only moves the body, which answers the same
+    question several times faster (Chipmunk's shape query updates the shape from its body's
+    transform; translating by ``(x, y)`` gives the same vertices as
+    :func:`~puzzles.geometry.translate`).
+    """
+
+    def __init__(self, sim: Simulation, parts: Sequence[Sequence[Sequence[float]]]):
+        self.space = sim.space
+        self.body = pm.Body(1, 1)
+        self.shapes = []
+        for part in parts:
+            shape = pm.Poly(self.body, [tuple(v) for v in part])
+            shape.collision_type = COLTYPE_CHECKER
+            shape.sensor = True
+            self.shapes.append(shape)
+
+    def overlaps(self, x: float, y: float) -> bool:
+        """Whether the tool placed at ``(x, y)`` overlaps any shape, sensors included."""
+        self.body.position = (x, y)
+        return any(self.space.shape_query(s) for s in self.shapes)

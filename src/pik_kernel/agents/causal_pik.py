@@ -100,9 +100,32 @@ class CausalPIKConfig:
         num_candidates: Sobol points drawn per candidate set (illegal ones are dropped).
         refresh_candidates: Draw a fresh candidate set for every attempt (each costs
             ``num_candidates`` effect simulations for Causal-PIK) instead of once per episode.
+        candidate_snap: Illegal Sobol points are moved vertically onto the nearest surface
+            within this many px (:meth:`~pik_kernel.action_space.ActionSpace.snap`) instead
+            of being dropped; 0 drops them.
+        prior_candidates: Candidates drawn from the object prior (``prior``) in addition to
+            the Sobol points, with each candidate set: the acquisition's raw samples then
+            concentrate where the prior says useful placements are, while the Sobol points
+            keep the whole space covered. 0 draws none.
+        local_candidates: Candidates added before every attempt around the best actions so
+            far (botorch's "sample around best"): Gaussian perturbations of the position (sd
+            ``local_sigma`` px, same tool) of the ``local_centres`` best-scoring training
+            actions, snapped like the Sobol points, illegal ones dropped. They join the pool
+            for the rest of the episode. 0 adds none.
+        local_centres: How many of the best training actions local candidates surround.
+        local_sigma: Standard deviation (px) of the local perturbations.
         num_top: Candidates with the highest UCB that are simulated mentally.
         mental_samples: Noisy mental rollouts per top candidate (common noise samples across
             candidates; fresh samples for every attempt).
+        mental_rounds: Rounds of "fit, rank by UCB, simulate the ``num_top`` best not yet
+            simulated" per attempt; the attempt executes the best mean simulated score of all
+            rounds. 1 is the paper's loop.
+        learn_from_mental: Add every mental estimate (action, mean simulated score) to the
+            GP's training data, as the prior's initial points are, so later rounds and
+            attempts learn from imagined outcomes too (False: only real outcomes are added).
+        act_threshold: Stop the rounds as soon as a simulated mean score reaches this (the
+            score is 1 when solved): SSUP's "act once a simulation looks good enough".
+            ``inf`` never stops early.
         beta: UCB exploration weight: ``mean + sqrt(beta) * std`` (botorch's convention).
         kernel_variant: ``"psd"`` or ``"paper"`` (see :class:`PhysicsInformedKernel`).
         noise: Noise of the mental simulator (SSUP defaults).
@@ -126,8 +149,16 @@ class CausalPIKConfig:
     prior_samples: int = 1
     num_candidates: int = 500
     refresh_candidates: bool = False
+    candidate_snap: float = 0.0
+    prior_candidates: int = 0
+    local_candidates: int = 0
+    local_centres: int = 3
+    local_sigma: float = 15.0
     num_top: int = 5
     mental_samples: int = 3
+    mental_rounds: int = 1
+    learn_from_mental: bool = False
+    act_threshold: float = math.inf
     beta: float = 2.0
     kernel_variant: Literal["psd", "paper"] = "psd"
     noise: NoiseParams = field(default_factory=NoiseParams)
@@ -142,9 +173,13 @@ class CausalPIKConfig:
 
     def __post_init__(self) -> None:
         for name in ("num_prior", "prior_samples", "num_candidates", "num_top",
-                     "mental_samples", "effect_jobs"):
+                     "mental_samples", "effect_jobs", "local_centres", "mental_rounds"):
             if getattr(self, name) < 1:
                 raise ValueError(f"CausalPIKConfig.{name} must be >= 1")
+        for name in ("candidate_snap", "prior_candidates", "local_candidates", "local_sigma"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value >= 0):
+                raise ValueError(f"CausalPIKConfig.{name} must be finite and >= 0, got {value!r}")
         if not (self.beta >= 0 and math.isfinite(self.beta)):
             raise ValueError("CausalPIKConfig.beta must be finite and non-negative")
 
@@ -162,6 +197,7 @@ class _State:
     prior_actions: list[Action]
     prior_scores: list[float]
     tried: set[Action] = field(default_factory=set)
+    rows: list[tuple[Action, bool]] = field(default_factory=list)  # per row: action, real?
     cand_actions: list[Action] = field(default_factory=list)
     cand_X: Tensor | None = None
     mental_calls: int = 0
@@ -261,45 +297,104 @@ class BOAgent:
                 state.prior_scores.append(self._mental_score(
                     state, a, list(range(c.prior_samples))))
 
-    def _new_candidates(self, state: _State, seed: int, round_: int) -> None:
+    def _new_candidates(self, state: _State, seed: int, round_: int,
+                        rng: np.random.Generator) -> None:
         c = self.config
         skip = round_ * c.num_candidates if c.refresh_candidates else 0
-        actions, X = state.space.sobol_candidates(c.num_candidates, seed=seed, skip=skip)
+        actions, X = state.space.sobol_candidates(c.num_candidates, seed=seed, skip=skip,
+                                                  snap=c.candidate_snap)
+        if c.prior_candidates:
+            extra = c.prior.sample_batch(state.puzzle, c.prior_candidates, rng)
+            actions = actions + extra
+            X = torch.cat([X, state.space.encode(extra)])
         state.cand_actions, state.cand_X = actions, X
         if state.effects is not None and len(actions):
             t = time.perf_counter()
             state.effects.prefetch(X)
             state.tick("effects", t)
 
+    def _add_local_candidates(self, state: _State, rng: np.random.Generator) -> None:
+        r"""Add ``local_candidates`` perturbations of the best training actions to the pool."""
+        c = self.config
+        actions = state.space.decode(state.train_X)
+        best = np.argsort(-state.train_Y.squeeze(-1).numpy(), kind="stable")[:c.local_centres]
+        centres = [actions[i] for i in best]
+        picks = rng.integers(len(centres), size=c.local_candidates)
+        offsets = rng.normal(0.0, c.local_sigma, size=(c.local_candidates, 2))
+        drawn = [Action(centres[k].tool, centres[k].x + dx, centres[k].y + dy)
+                 for k, (dx, dy) in zip(picks, offsets, strict=True)]
+        new = [a for a in state.space.snap(drawn, c.candidate_snap) if a is not None]
+        if not new:
+            return
+        X = state.space.encode(new)
+        if state.effects is not None:
+            t = time.perf_counter()
+            state.effects.prefetch(X)
+            state.tick("effects", t)
+        state.cand_actions = state.cand_actions + new
+        state.cand_X = torch.cat([state.cand_X, X])
+
     def _decide(self, state: _State, attempt: int, rng: np.random.Generator,
                 notes: list[str]) -> Action:
         c = self.config
-        keep = [i for i, a in enumerate(state.cand_actions) if a not in state.tried]
-        if not keep:
-            notes.append(f"attempt {attempt}: no untried candidate; prior fallback")
-            return self._fallback(state, rng)
-        values = None
-        for robust in (False, True):
-            try:
-                values = self._acquisition(state, robust)
+        if c.local_candidates:
+            self._add_local_candidates(state, rng)
+        best: tuple[float, Action] | None = None
+        simulated: set[Action] = set()
+        for round_ in range(c.mental_rounds):
+            keep = [i for i, a in enumerate(state.cand_actions)
+                    if a not in state.tried and a not in simulated]
+            if not keep:
+                if best is None:
+                    notes.append(f"attempt {attempt}: no untried candidate; prior fallback")
+                    return self._fallback(state, rng)
                 break
-            except NUMERICAL_ERRORS as err:
-                stage = "robust retry" if robust else "fit"
-                notes.append(f"attempt {attempt}: GP {stage} failed "
-                             f"({type(err).__name__}: {str(err)[:120]})")
-        if values is None:
-            action = self._fallback(state, rng)
-            notes.append(f"attempt {attempt}: fallback to best prior action {action}")
-            return action
-        # Highest UCB first; ties (e.g. every candidate whose effects are all zero looks the
-        # same to the Causal-PIK kernel) are broken at random, not by Sobol order.
-        ucb = np.round(values[keep].double().numpy(), 9)
-        ranked = np.lexsort((rng.random(len(keep)), -ucb))[:c.num_top]
-        order = [keep[i] for i in ranked]
-        seeds = [10_000 + attempt * c.mental_samples + j for j in range(c.mental_samples)]
-        top = [state.cand_actions[i] for i in order]
-        scores = [self._mental_score(state, a, seeds) for a in top]
-        return top[int(np.argmax(scores))]  # ties: the higher UCB
+            values = None
+            for robust in (False, True):
+                try:
+                    values = self._acquisition(state, robust)
+                    break
+                except NUMERICAL_ERRORS as err:
+                    stage = "robust retry" if robust else "fit"
+                    notes.append(f"attempt {attempt}: GP {stage} failed "
+                                 f"({type(err).__name__}: {str(err)[:120]})")
+            if values is None:
+                if best is not None:
+                    break
+                action = self._fallback(state, rng)
+                notes.append(f"attempt {attempt}: fallback to best prior action {action}")
+                return action
+            # Highest UCB first; ties (e.g. every candidate whose effects are all zero looks
+            # the same to the Causal-PIK kernel) are broken at random, not by Sobol order.
+            ucb = np.round(values[keep].double().numpy(), 9)
+            ranked = np.lexsort((rng.random(len(keep)), -ucb))[:c.num_top]
+            top = [state.cand_actions[keep[i]] for i in ranked]
+            k = (attempt - 1) * c.mental_rounds + round_ + 1
+            seeds = [10_000 + k * c.mental_samples + j for j in range(c.mental_samples)]
+            scores = [self._mental_score(state, a, seeds) for a in top]
+            simulated.update(top)
+            i = int(np.argmax(scores))  # ties: the higher UCB
+            if best is None or scores[i] > best[0]:
+                best = (scores[i], top[i])
+            if c.learn_from_mental:
+                self._add_data(state, top, scores)
+            if best[0] >= c.act_threshold:
+                break
+        return best[1]
+
+    @staticmethod
+    def _add_data(state: _State, actions: list[Action], scores: list[float],
+                  real: bool = False) -> None:
+        r"""Append training data; a real outcome replaces imagined ones of the same action."""
+        if real:
+            keep = [i for i, (a, r) in enumerate(state.rows) if r or a not in actions]
+            if len(keep) < len(state.rows):
+                state.rows = [state.rows[i] for i in keep]
+                state.train_X, state.train_Y = state.train_X[keep], state.train_Y[keep]
+        state.rows += [(a, real) for a in actions]
+        state.train_X = torch.cat([state.train_X, state.space.encode(actions)])
+        state.train_Y = torch.cat([state.train_Y,
+                                   state.train_Y.new_tensor(scores).unsqueeze(-1)])
 
     # ---------------------------------------------------------------- the episode
     def solve(self, puzzle: Puzzle, max_attempts: int = 10, seed: int = 0) -> Episode:
@@ -342,18 +437,19 @@ class BOAgent:
         prior_scores = [self._mental_score(state, a, list(range(c.prior_samples)))
                         for a in prior]
         state.prior_actions, state.prior_scores = list(prior), list(prior_scores)
-        state.train_X = space.encode(prior)
-        state.train_Y = torch.tensor(prior_scores, dtype=space.dtype).unsqueeze(-1)
-        self._new_candidates(state, seed, 0)
+        self._add_data(state, list(prior), prior_scores)
+        self._new_candidates(state, seed, 0, rng)
         episode.notes.append(f"prior: {len(prior)} actions, best mental score "
                              f"{max(prior_scores):.3f}; candidates: {len(state.cand_actions)} "
-                             f"legal of {c.num_candidates} drawn")
+                             f"legal of {c.num_candidates} Sobol points"
+                             + (f" + {c.prior_candidates} from the prior"
+                                if c.prior_candidates else ""))
 
         illegal = 0
         while len(episode.attempts) < max_attempts:
             attempt = len(episode.attempts) + 1
             if c.refresh_candidates and attempt > 1:
-                self._new_candidates(state, seed, attempt - 1)
+                self._new_candidates(state, seed, attempt - 1, rng)
             action = self._decide(state, attempt, rng, episode.notes)
             decision_time = watch.lap()
             episode.notes.append(f"attempt {attempt}: {decision_time:.3f} s (" + ", ".join(
@@ -372,8 +468,7 @@ class BOAgent:
             x = space.encode_one(action)
             if effects is not None:
                 effects.observe(action, rollout, x)
-            state.train_X = torch.cat([state.train_X, x.unsqueeze(0)])
-            state.train_Y = torch.cat([state.train_Y, state.train_Y.new_tensor([[value]])])
+            self._add_data(state, [action], [value], real=True)
             episode.attempts.append(Attempt(action.tool, action.x, action.y, rollout.solved,
                                             value, decision_time))
             watch.lap()  # the real rollout is not decision time

@@ -50,6 +50,7 @@ from pik_kernel.priors import MODES as PRIOR_MODES
 from pik_kernel.priors import ObjectPrior
 from puzzles import Action, Puzzle
 from puzzles.noise import MentalSimulator, NoiseParams
+from puzzles.placement import snap_vertical
 from puzzles.score import score
 
 __all__ = ["GaussianMixturePolicy", "RunningStats", "SSUPAgent", "SSUPConfig"]
@@ -132,6 +133,9 @@ class SSUPConfig:
         prior_sigma: standard deviation (px) of the prior's Gaussian. 25 px for the band: about
             an object's half-width (the reference runs on Basic keep ``x`` within ~35 px of the
             ball); prior samples solve about as often with 10-25 px and less often with more.
+        snap: an illegal draw (from the prior or the policy) is moved vertically onto the
+            nearest surface within this many px (:func:`puzzles.placement.snap_vertical`)
+            instead of being redrawn; 0 redraws.
         noise: the mental simulator's noise (:class:`~puzzles.noise.NoiseParams`, SSUP's
             defaults).
         scene_pool: number of noisy scenes the rollouts are drawn from; each estimate uses
@@ -160,6 +164,7 @@ class SSUPConfig:
     max_std: float = 150.0
     prior_mode: str = "band"
     prior_sigma: float = 25.0
+    snap: float = 0.0
     noise: NoiseParams = field(default_factory=NoiseParams)
     scene_pool: int = 12
     retry_radius: float = 10.0
@@ -194,6 +199,8 @@ class SSUPConfig:
         if not self.min_std <= self.init_std <= self.max_std:
             raise _bad("init_std", f"in [min_std, max_std] = [{self.min_std}, {self.max_std}]",
                        self.init_std)
+        if not _is_real(self.snap) or self.snap < 0:
+            raise _bad("snap", "a non-negative finite number", self.snap)
         if self.prior_mode not in PRIOR_MODES:
             raise _bad("prior_mode", f"one of {PRIOR_MODES}", self.prior_mode)
         if not isinstance(self.noise, NoiseParams):
@@ -336,7 +343,8 @@ class SSUPAgent:
         self.config = SSUPConfig() if config is None else config
         if not isinstance(self.config, SSUPConfig):
             raise ValueError(f"config must be an SSUPConfig, got {self.config!r}")
-        self.prior = ObjectPrior(sigma=self.config.prior_sigma, mode=self.config.prior_mode)
+        self.prior = ObjectPrior(sigma=self.config.prior_sigma, mode=self.config.prior_mode,
+                                 snap=self.config.snap)
 
     def __repr__(self) -> str:
         return f"SSUPAgent({self.config!r})"
@@ -423,8 +431,13 @@ class _Run:
             cands = [Action(tool, float(x), float(y)) for x, y in pts[inside]]
             if not cands:
                 continue
-            for a, ok in zip(cands, puzzle.legal_mask(cands), strict=True):
-                if ok and not self.near_failure(a) and puzzle.is_legal(a):
+            if self.cfg.snap > 0:
+                kept = snap_vertical(puzzle, cands, max_shift=self.cfg.snap)
+            else:
+                kept = [a if ok else None
+                        for a, ok in zip(cands, puzzle.legal_mask(cands), strict=True)]
+            for a in kept:
+                if a is not None and not self.near_failure(a) and puzzle.is_legal(a):
                     return a
         return None
 
