@@ -142,21 +142,18 @@ def _positive_factor(rng: np.random.Generator, sd: float) -> float:
             return f
 
 
-class _NormalStream:
+def _normal_stream(rng: np.random.Generator, block: int = 4096) -> Callable[[], float]:
     """Standard normal draws served from blocks (a scalar draw per contact would be slow)."""
 
-    def __init__(self, rng: np.random.Generator, block: int = 4096):
-        self.rng, self.block = rng, block
-        self.buf: list[float] = []
-        self.i = 0
+    def draws():
+        while True:
+            yield from rng.standard_normal(block).tolist()
 
-    def __call__(self) -> float:
-        if self.i == len(self.buf):
-            self.buf = self.rng.standard_normal(self.block).tolist()
-            self.i = 0
-        z = self.buf[self.i]
-        self.i += 1
-        return z
+    return draws().__next__
+
+
+_PRE_SOLVE = "cpBool(cpArbiter *, cpSpace *, cpDataPointer)"
+"""Chipmunk's pre-solve callback type."""
 
 
 # ---- contacts -----------------------------------------------------------------------------
@@ -395,14 +392,13 @@ def collision_noise(params: NoiseParams, rng: np.random.Generator, *,
     sd_dir, sd_e = params.collision_direction, params.collision_elasticity
 
     def install(sim: Simulation) -> None:
-        normal = _NormalStream(rng)
+        normal = _normal_stream(rng)
         get_e, set_e = lib.cpArbiterGetRestitution, lib.cpArbiterSetRestitution
         get_set, set_set = lib.cpArbiterGetContactPointSet, lib.cpArbiterSetContactPointSet
         cps = ffi.new("cpContactPointSet *")
         cos, sin = math.cos, math.sin
 
-        def noisify(arb: pm.Arbiter, space: pm.Space, data: Any) -> bool:
-            a = arb._arbiter
+        def noisify_raw(a: Any) -> None:
             if sd_e > 0:
                 e = get_e(a)
                 for _ in range(100):  # acceptance >= 1/2 per draw
@@ -422,13 +418,25 @@ def collision_noise(params: NoiseParams, rng: np.random.Generator, *,
                     for i in range(1, cps.count):
                         cps.points[i] = first
                 set_set(a, cps)
+
+        def noisify(arb: pm.Arbiter, space: pm.Space, data: Any) -> bool:
+            noisify_raw(arb._arbiter)
             return True
+
+        # Called by Chipmunk for every contact pair at every substep: a raw cffi callback skips
+        # pymunk's dispatch (a handle lookup and an Arbiter object per call), which made up a
+        # third of a noisy rollout's time. ``handler.pre_solve`` still reports ``noisify``.
+        def raw(a: Any, space: Any, data: Any) -> int:
+            noisify_raw(a)
+            return 1
 
         for pair in ((COLTYPE_SOLID, COLTYPE_SOLID), (COLTYPE_PLACED, COLTYPE_SOLID)):
             handler = sim.space.add_collision_handler(*pair)
             previous = handler.pre_solve
             if previous is None:
                 handler.pre_solve = noisify
+                handler._noise_callback = ffi.callback(_PRE_SOLVE, raw)  # kept alive here
+                handler._handler.preSolveFunc = handler._noise_callback
             else:
                 def chained(arb, space, data, _prev=previous):
                     noisify(arb, space, data)
