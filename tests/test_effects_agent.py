@@ -258,3 +258,45 @@ def test_config_validation():
         CausalPIKConfig(num_top=0)
     with pytest.raises(ValueError):
         CausalPIKConfig(beta=-1.0)
+
+
+def test_imagined_outcomes_are_learned_and_replaced_by_real_ones(basic):
+    config = CausalPIKConfig(num_candidates=64, prior_candidates=32, local_candidates=8,
+                             num_top=4, mental_samples=1, confirm_top=1, mental_rounds=2,
+                             learn_from_mental=True, candidate_snap=40.0)
+    agent = CausalPIKAgent(config)
+    seen = []
+    original = agent._add_data
+
+    def spy(state, actions, scores, real=False):
+        original(state, actions, scores, real)
+        seen.append((len(actions), real, len(state.rows), len(state.train_X)))
+        assert len(state.rows) == len(state.train_X) == len(state.train_Y)
+        if real:  # the executed action is in the data once, as a real outcome
+            assert [r for a, r in state.rows if a == actions[0]] == [True]
+
+    agent._add_data = spy
+    ep = agent.solve(basic, max_attempts=3, seed=4)
+    check_episode(ep, 3)
+    imagined = [n for n, real, _, _ in seen if not real]
+    assert imagined[0] == config.num_prior and set(imagined[1:]) == {config.num_top}
+    assert sum(real for _, real, _, _ in seen) == len(ep.attempts)
+
+
+def test_act_threshold_stops_the_rounds(basic, monkeypatch):
+    config = CausalPIKConfig(num_candidates=64, num_top=3, mental_samples=1, mental_rounds=4,
+                             act_threshold=0.0)
+    agent = CausalPIKAgent(config)
+    calls = []
+    monkeypatch.setattr(agent, "_acquisition",
+                        lambda state, robust, _f=agent._acquisition:
+                        calls.append(1) or _f(state, robust))
+    agent.solve(basic, max_attempts=1, seed=0)
+    assert len(calls) == 1  # any score reaches 0: one round only
+
+
+def test_new_options_are_validated():
+    for bad in ({"mental_rounds": 0}, {"confirm_samples": 0}, {"local_sigma": -1.0},
+                {"prior_candidates": -1}, {"candidate_snap": float("nan")}):
+        with pytest.raises(ValueError, match=next(iter(bad))):
+            CausalPIKConfig(**bad)

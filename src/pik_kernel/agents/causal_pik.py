@@ -117,6 +117,12 @@ class CausalPIKConfig:
         num_top: Candidates with the highest UCB that are simulated mentally.
         mental_samples: Noisy mental rollouts per top candidate (common noise samples across
             candidates; fresh samples for every attempt).
+        confirm_top: After the ``num_top`` candidates are simulated, this many of the best
+            get ``confirm_samples`` more noisy rollouts (fresh samples) and their mean score is
+            taken over all of them: screening many candidates with one or two rollouts, then
+            checking the promising ones, spends the same budget on more candidates. 0: no
+            second look.
+        confirm_samples: Extra rollouts per confirmed candidate.
         mental_rounds: Rounds of "fit, rank by UCB, simulate the ``num_top`` best not yet
             simulated" per attempt; the attempt executes the best mean simulated score of all
             rounds. 1 is the paper's loop.
@@ -156,6 +162,8 @@ class CausalPIKConfig:
     local_sigma: float = 15.0
     num_top: int = 5
     mental_samples: int = 3
+    confirm_top: int = 0
+    confirm_samples: int = 2
     mental_rounds: int = 1
     learn_from_mental: bool = False
     act_threshold: float = math.inf
@@ -173,10 +181,12 @@ class CausalPIKConfig:
 
     def __post_init__(self) -> None:
         for name in ("num_prior", "prior_samples", "num_candidates", "num_top",
-                     "mental_samples", "effect_jobs", "local_centres", "mental_rounds"):
+                     "mental_samples", "effect_jobs", "local_centres", "mental_rounds",
+                     "confirm_samples"):
             if getattr(self, name) < 1:
                 raise ValueError(f"CausalPIKConfig.{name} must be >= 1")
-        for name in ("candidate_snap", "prior_candidates", "local_candidates", "local_sigma"):
+        for name in ("candidate_snap", "prior_candidates", "local_candidates", "local_sigma",
+                     "confirm_top"):
             value = getattr(self, name)
             if not (math.isfinite(value) and value >= 0):
                 raise ValueError(f"CausalPIKConfig.{name} must be finite and >= 0, got {value!r}")
@@ -372,6 +382,12 @@ class BOAgent:
             k = (attempt - 1) * c.mental_rounds + round_ + 1
             seeds = [10_000 + k * c.mental_samples + j for j in range(c.mental_samples)]
             scores = [self._mental_score(state, a, seeds) for a in top]
+            if c.confirm_top:
+                extra = [20_000 + k * c.confirm_samples + j for j in range(c.confirm_samples)]
+                n0, n1 = c.mental_samples, c.confirm_samples
+                for i in np.argsort(-np.asarray(scores), kind="stable")[:c.confirm_top]:
+                    more = self._mental_score(state, top[i], extra)
+                    scores[i] = (n0 * scores[i] + n1 * more) / (n0 + n1)
             simulated.update(top)
             i = int(np.argmax(scores))  # ties: the higher UCB
             if best is None or scores[i] > best[0]:
