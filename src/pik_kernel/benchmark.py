@@ -62,6 +62,8 @@ AGENTS: dict[str, str | Callable[..., Any]] = {
     "ssup": "pik_kernel.agents.ssup:SSUPAgent",
     "causal-pik": "pik_kernel.agents.causal_pik:CausalPIKAgent",
     "rbf": "pik_kernel.agents.causal_pik:RBFBOAgent",
+    "causal-pik-paper": "pik_kernel.agents.causal_pik:paper_causal_pik",
+    "rbf-paper": "pik_kernel.agents.causal_pik:paper_rbf",
 }
 RAY_MISSING = ("the Ray executor needs Ray, which is not installed: "
                "pip install ray  (or: pip install 'pik-kernel[ray]')")

@@ -7,8 +7,9 @@ Both agents share one loop (the paper's Algorithm 1); only the GP differs.
    (:class:`~pik_kernel.priors.ObjectPrior`) and scored (:func:`puzzles.score.score`) in the
    noisy mental simulator (:class:`puzzles.noise.MentalSimulator`, ``prior_samples`` noisy
    rollouts each, mean score). They are not attempts; they are the GP's first training data.
-2. **Candidates.** ``num_candidates`` actions are drawn from a scrambled Sobol sequence and the
-   illegal ones dropped (:meth:`~pik_kernel.action_space.VTActionSpace.sobol_candidates`). By
+2. **Candidates.** ``num_candidates`` actions are drawn from a scrambled Sobol sequence, and
+   ``prior_candidates`` from the object prior; illegal ones are snapped onto the nearest
+   surface or dropped (:meth:`~pik_kernel.action_space.VTActionSpace.sobol_candidates`). By
    default the set is drawn once per episode, so the effects of the candidates are simulated
    once (the dominant cost) and every later decision only looks them up; with
    ``refresh_candidates`` a fresh set is drawn for every attempt.
@@ -16,8 +17,10 @@ Both agents share one loop (the paper's Algorithm 1); only the GP differs.
    standardisation), evaluate ``UpperConfidenceBound(model, beta)`` on the candidates not yet
    executed, simulate the ``num_top`` best in the noisy mental simulator (``mental_samples``
    rollouts each, on common noise samples) and execute the one with the best mean simulated
-   score in the real puzzle. The real score is added to the training data; for Causal-PIK the
-   executed action's effects are taken from its real rollout
+   score in the real puzzle. The real score is added to the training data (with
+   ``learn_from_mental`` the mental estimates are too, and a real outcome replaces the
+   imagined one of the same action); for Causal-PIK the executed action's effects are taken
+   from its real rollout
    (:meth:`~pik_kernel.effects.SimulatorEffects.observe`). Stop when solved or out of attempts.
 
 The Causal-PIK GP is ``SingleTaskGP(X, Y, covar_module=ScaleKernel(PhysicsInformedKernel(E)))``
@@ -73,13 +76,18 @@ from puzzles import Action, Puzzle
 from puzzles.noise import MentalSimulator, NoiseParams
 from puzzles.score import score
 
-__all__ = ["BOAgent", "CausalPIKAgent", "CausalPIKConfig", "NumericalTrouble", "RBFBOAgent"]
+__all__ = ["BOAgent", "CausalPIKAgent", "CausalPIKConfig", "NumericalTrouble", "RBFBOAgent",
+           "paper_causal_pik", "paper_rbf"]
 
 NUMERICAL_ERRORS = (RuntimeError, ValueError, ArithmeticError, ModelFittingError,
                     np.linalg.LinAlgError)
 """Errors from fitting or the posterior that trigger the retry / fallback path.
 
 ``torch.linalg.LinAlgError``, ``NotPSDError`` and ``NanError`` are ``RuntimeError``s."""
+
+
+def _default_prior() -> ObjectPrior:
+    return ObjectPrior(sigma=5.0, mode="extent", snap=60.0)
 
 
 def _scene_noise_only() -> NoiseParams:
@@ -93,6 +101,18 @@ class NumericalTrouble(ValueError):
 @dataclass
 class CausalPIKConfig:
     r"""Every number of the Bayesian-optimisation loop (shared by Causal-PIK and RBF-BO).
+
+    The defaults depart from the paper's loop (:meth:`paper`) where the paper leaves room, each
+    measured in ``docs/results.md``:
+
+    * the 500 raw candidates are 250 Sobol points (whole space) and 250 draws of the object
+      prior, instead of 500 Sobol points: on the hard levels (Bridge, SeeSaw, Launch_B, Table_B)
+      none or one of 500 Sobol points solves the puzzle;
+    * illegal candidates and prior draws are snapped onto the nearest surface
+      (``candidate_snap``, ``ObjectPrior.snap``) instead of being dropped, and the prior spans
+      each object's width (``ObjectPrior(mode="extent")``), as the reference SSUP runs do;
+    * every mental estimate joins the GP's data (``learn_from_mental``), as the 9 initial
+      mental estimates do in the paper, instead of only real outcomes.
 
     Attributes:
         num_prior: Initial actions drawn from the object prior (scored mentally, not attempts).
@@ -153,10 +173,10 @@ class CausalPIKConfig:
 
     num_prior: int = 9
     prior_samples: int = 1
-    num_candidates: int = 500
+    num_candidates: int = 250
     refresh_candidates: bool = False
-    candidate_snap: float = 0.0
-    prior_candidates: int = 0
+    candidate_snap: float = 60.0
+    prior_candidates: int = 250
     local_candidates: int = 0
     local_centres: int = 3
     local_sigma: float = 15.0
@@ -165,19 +185,31 @@ class CausalPIKConfig:
     confirm_top: int = 0
     confirm_samples: int = 2
     mental_rounds: int = 1
-    learn_from_mental: bool = False
+    learn_from_mental: bool = True
     act_threshold: float = math.inf
     beta: float = 2.0
     kernel_variant: Literal["psd", "paper"] = "psd"
     noise: NoiseParams = field(default_factory=NoiseParams)
     effect_noise: NoiseParams | None = field(default_factory=_scene_noise_only)
     effect_params: EffectParams = field(default_factory=EffectParams)
-    prior: ObjectPrior = field(default_factory=ObjectPrior)
+    prior: ObjectPrior = field(default_factory=_default_prior)
     jitter: float = 1e-3
     robust_min_noise: float = 1e-2
     effect_jobs: int = 1
     torch_threads: int | None = 1
     warm_start: bool = True
+
+    @classmethod
+    def paper(cls, **overrides) -> CausalPIKConfig:
+        r"""The paper's loop as the issue states it: 500 Sobol candidates with illegal ones
+        dropped, the isotropic 50 px object prior, and only real outcomes added to the GP.
+
+        Args:
+            overrides: Fields to change from that configuration.
+        """
+        base = dict(num_candidates=500, prior_candidates=0, candidate_snap=0.0,
+                    prior=ObjectPrior(), learn_from_mental=False)
+        return cls(**{**base, **overrides})
 
     def __post_init__(self) -> None:
         for name in ("num_prior", "prior_samples", "num_candidates", "num_top",
@@ -529,6 +561,17 @@ class RBFBOAgent(BOAgent):
     def make_model(self, train_X: Tensor, train_Y: Tensor, effects: SimulatorEffects | None,
                    likelihood: GaussianLikelihood | None = None) -> Model:
         return MixedSingleTaskGP(train_X, train_Y, cat_dims=[2], likelihood=likelihood)
+
+
+def paper_causal_pik(config: CausalPIKConfig | None = None) -> CausalPIKAgent:
+    r"""Causal-PIK with the paper's loop (:meth:`CausalPIKConfig.paper`) unless ``config``."""
+    return CausalPIKAgent(config if config is not None else CausalPIKConfig.paper())
+
+
+def paper_rbf(config: CausalPIKConfig | None = None) -> RBFBOAgent:
+    r"""The RBF ablation with the paper's loop (:meth:`CausalPIKConfig.paper`) unless
+    ``config``."""
+    return RBFBOAgent(config if config is not None else CausalPIKConfig.paper())
 
 
 def main(argv: list[str] | None = None) -> None:
