@@ -475,3 +475,24 @@ def test_gzipped_results_read_like_plain(tmp_path):
     packed = tmp_path / "r.jsonl.gz"
     packed.write_bytes(gzip.compress(plain.read_bytes()))
     assert benchmark.read_results(packed) == benchmark.read_results(plain) == records
+
+
+def test_resuming_with_other_agent_defaults_is_refused(tmp_path, monkeypatch):
+    from dataclasses import dataclass
+
+    @dataclass
+    class Knobs:
+        depth: int = 1
+
+    class Configured(FakeAgent):
+        def __init__(self, config: Knobs | None = None) -> None:
+            super().__init__()
+            self.config = config or Knobs()
+
+    monkeypatch.setitem(AGENTS, "configured", Configured)
+    out = tmp_path / "r.jsonl"
+    run_benchmark("configured", ["Basic"], 1, out, n_jobs=1, progress=False)
+    monkeypatch.setattr(Knobs, "__init__", lambda self, depth=2: setattr(self, "depth", depth))
+    with pytest.raises(BenchmarkError, match=r"other agent settings \(differing: depth\)"):
+        run_benchmark("configured", ["Basic"], 2, out, n_jobs=1, progress=False)
+    assert len(lines(out)) == 1  # nothing lost, nothing mixed in

@@ -473,8 +473,16 @@ def _ray_results(tasks: list[RunTask], n_jobs: int, address: str | None) -> Iter
             ray.cancel(ref)
 
 
+def _settings_diff(old: Any, new: Any, where: str = "") -> list[str]:
+    """Dotted names of the fields where two ``agent_settings`` values differ."""
+    if isinstance(old, dict) and isinstance(new, dict):
+        return [d for k in sorted(set(old) | set(new))
+                for d in _settings_diff(old.get(k), new.get(k), f"{where}{k}.")]
+    return [] if old == new else [where.rstrip(".") or "settings"]
+
+
 def _check_consistent(existing: list[dict], label: str, config: dict, max_attempts: int,
-                      path: Path) -> None:
+                      path: Path, settings: Any = None) -> None:
     for rec in existing:
         if str(rec.get("label") or rec.get("agent")) != label:
             continue
@@ -484,6 +492,14 @@ def _check_consistent(existing: list[dict], label: str, config: dict, max_attemp
                 f"{path} already holds runs of {label!r} with config {rec.get('config', {})} and "
                 f"max_attempts {rec.get('max_attempts')}, not config {config} and max_attempts "
                 f"{max_attempts}; use another --out or --label")
+        # Same overrides but other defaults (the package changed): resuming would mix agents.
+        diff = _settings_diff(json.loads(json.dumps(rec.get("settings"), default=_json_default)),
+                              settings) if "settings" in rec else []
+        if diff:
+            raise BenchmarkError(
+                f"{path} already holds runs of {label!r} made with other agent settings "
+                f"(differing: {', '.join(diff[:6])}{' ...' if len(diff) > 6 else ''}); "
+                f"use another --out or --label")
 
 
 def run_benchmark(agent_factory_name: str, levels: str | Sequence[str] | None = None,
@@ -534,7 +550,8 @@ def run_benchmark(agent_factory_name: str, levels: str | Sequence[str] | None = 
         _import_ray()
     factory = agent_factory(agent_factory_name)
     config = json.loads(json.dumps(parse_config(agent_config), default=_json_default))
-    build_agent(factory, config)  # a bad config fails here, not in every worker
+    settings = json.loads(json.dumps(agent_settings(build_agent(factory, config)),
+                                     default=_json_default))  # a bad config fails here
     level_names = resolve_levels(levels)
     label = label or agent_factory_name
     out_path = Path(out_path)
@@ -544,7 +561,7 @@ def run_benchmark(agent_factory_name: str, levels: str | Sequence[str] | None = 
     errors: list[dict] = []
     try:
         existing = read_results(out_path)  # warns of a truncated last line
-        _check_consistent(existing, label, config, max_attempts, out_path)
+        _check_consistent(existing, label, config, max_attempts, out_path, settings)
         wanted = {(label, lvl, seed0 + r) for lvl in level_names for r in range(runs)}
         have: dict[tuple[str, str, int], dict] = {}
         for rec in existing:
