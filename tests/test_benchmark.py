@@ -396,6 +396,10 @@ def test_cli_vt_summary(fake, tmp_path):
     assert "fake3" in res.output and (img / "success_curves.png").exists()
     assert (img / "level_auccess.png").exists() and "| fake3 |" in md.read_text()
     assert "AUCCESS per level" in md.read_text()
+    md2 = tmp_path / "first2.md"
+    res = runner.invoke(app, ["summary", str(out_a), "--runs", "2", "--markdown", str(md2)])
+    assert res.exit_code == 0, res.output
+    assert "| fake | 2 | 2 |" in md2.read_text()  # 2 levels, seeds 0 and 1 only
     res = runner.invoke(app, ["agents"])
     assert res.exit_code == 0 and "causal-pik" in res.output
 

@@ -124,11 +124,17 @@ def summary(
         = None,
     max_attempts: Annotated[int, typer.Option(help="K of the AUCCESS.", min=1)] = 10,
     per_level: Annotated[bool, typer.Option(help="Also print the per-level table.")] = True,
+    runs: Annotated[int | None, typer.Option(
+        help="Only runs with seed < RUNS (compare files with different run counts on the "
+             "same seeds).", min=1)] = None,
 ) -> None:
     r"""Print the combined summary of several results files (and write the plots)."""
     with warnings.catch_warnings():
         warnings.showwarning = _show_warning
-        _report(_load(files), max_attempts, per_level, plots, markdown)
+        results = _load(files)
+        if runs is not None:
+            results = [r for r in results if int(r["seed"]) < runs]
+        _report(results, max_attempts, per_level, plots, markdown)
 
 
 @app.command("agents")
