@@ -146,6 +146,10 @@ class CausalPIKConfig:
         mental_rounds: Rounds of "fit, rank by UCB, simulate the ``num_top`` best not yet
             simulated" per attempt; the attempt executes the best mean simulated score of all
             rounds. 1 is the paper's loop.
+        first_mental_rounds: ``mental_rounds`` for the first attempt only (``None``: the same).
+            The first attempt weighs most in AUCCESS and its decision already pays for the
+            candidates' effects, so thinking longer there costs little of the median
+            decision time.
         learn_from_mental: Add every mental estimate (action, mean simulated score) to the
             GP's training data, as the prior's initial points are, so later rounds and
             attempts learn from imagined outcomes too (False: only real outcomes are added).
@@ -185,6 +189,7 @@ class CausalPIKConfig:
     confirm_top: int = 0
     confirm_samples: int = 2
     mental_rounds: int = 1
+    first_mental_rounds: int | None = None
     learn_from_mental: bool = True
     act_threshold: float = math.inf
     beta: float = 2.0
@@ -222,6 +227,8 @@ class CausalPIKConfig:
             value = getattr(self, name)
             if not (math.isfinite(value) and value >= 0):
                 raise ValueError(f"CausalPIKConfig.{name} must be finite and >= 0, got {value!r}")
+        if self.first_mental_rounds is not None and self.first_mental_rounds < 1:
+            raise ValueError("CausalPIKConfig.first_mental_rounds must be >= 1 or None")
         if not (self.beta >= 0 and math.isfinite(self.beta)):
             raise ValueError("CausalPIKConfig.beta must be finite and non-negative")
 
@@ -383,7 +390,9 @@ class BOAgent:
             self._add_local_candidates(state, rng)
         best: tuple[float, Action] | None = None
         simulated: set[Action] = set()
-        for round_ in range(c.mental_rounds):
+        rounds = c.first_mental_rounds if attempt == 1 and c.first_mental_rounds else \
+            c.mental_rounds
+        for round_ in range(rounds):
             keep = [i for i, a in enumerate(state.cand_actions)
                     if a not in state.tried and a not in simulated]
             if not keep:
@@ -411,7 +420,7 @@ class BOAgent:
             ucb = np.round(values[keep].double().numpy(), 9)
             ranked = np.lexsort((rng.random(len(keep)), -ucb))[:c.num_top]
             top = [state.cand_actions[keep[i]] for i in ranked]
-            k = (attempt - 1) * c.mental_rounds + round_ + 1
+            k = attempt if round_ == 0 else 1_000 * attempt + round_  # fresh samples per round
             seeds = [10_000 + k * c.mental_samples + j for j in range(c.mental_samples)]
             scores = [self._mental_score(state, a, seeds) for a in top]
             if c.confirm_top:

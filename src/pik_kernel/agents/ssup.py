@@ -80,7 +80,7 @@ class SSUPConfig:
     position 5 px, collision direction 0.2 rad, collision elasticity 0.2, gravity, friction,
     density and elasticity 0.1). The rest are our choices, sized for the evaluation budget of
     25 runs x 20 levels x 10 attempts on 2 cores in well under an hour. A noisy rollout costs
-    about 10-130 ms here (median ~40 ms: the collision noise runs a Python callback on every
+    about 6-40 ms here (mean ~20 ms: the collision noise runs a Python callback on every
     contact), so a deliberation of ``max_sims_per_attempt = 20`` rollouts costs ~0.2-2 s.
 
     Measured on the 20 original levels, 4 seeds each (mean AUCCESS over levels; the published
