@@ -300,3 +300,25 @@ def test_new_options_are_validated():
                 {"prior_candidates": -1}, {"candidate_snap": float("nan")}):
         with pytest.raises(ValueError, match=next(iter(bad))):
             CausalPIKConfig(**bad)
+
+
+def test_first_attempt_thinks_longer_and_posterior_choice(basic, monkeypatch):
+    config = CausalPIKConfig(num_candidates=64, prior_candidates=32, num_top=3,
+                             mental_samples=1, first_mental_rounds=3, choose_by="posterior")
+    agent = CausalPIKAgent(config)
+    rounds, chosen = [], []
+    monkeypatch.setattr(agent, "_acquisition",
+                        lambda state, robust, _f=agent._acquisition:
+                        rounds.append(len(state.rows)) or _f(state, robust))
+    monkeypatch.setattr(agent, "_best_posterior_mean",
+                        lambda state, actions, _f=agent._best_posterior_mean:
+                        chosen.append(_f(state, actions)) or chosen[-1])
+    ep = agent.solve(basic, max_attempts=2, seed=3)
+    check_episode(ep, 2)
+    assert rounds[:3] == [9, 12, 15]  # three rounds before attempt 1, each adding 3 estimates
+    assert len(rounds) == 3 + (len(ep.attempts) - 1)
+    assert [c.action for c in ep.attempts] == chosen
+    with pytest.raises(ValueError, match="choose_by"):
+        CausalPIKConfig(choose_by="best")
+    with pytest.raises(ValueError, match="first_mental_rounds"):
+        CausalPIKConfig(first_mental_rounds=0)

@@ -112,7 +112,10 @@ class CausalPIKConfig:
       (``candidate_snap``, ``ObjectPrior.snap``) instead of being dropped, and the prior spans
       each object's width (``ObjectPrior(mode="extent")``), as the reference SSUP runs do;
     * every mental estimate joins the GP's data (``learn_from_mental``), as the 9 initial
-      mental estimates do in the paper, instead of only real outcomes.
+      mental estimates do in the paper, instead of only real outcomes;
+    * the first attempt, which weighs most in AUCCESS, thinks for up to 4 rounds of "fit,
+      rank, simulate the 5 best" (``first_mental_rounds``), stopping as soon as a candidate
+      solved in all its simulations (``act_threshold = 0.99``); later attempts take one.
 
     Attributes:
         num_prior: Initial actions drawn from the object prior (scored mentally, not attempts).
@@ -154,8 +157,13 @@ class CausalPIKConfig:
             GP's training data, as the prior's initial points are, so later rounds and
             attempts learn from imagined outcomes too (False: only real outcomes are added).
         act_threshold: Stop the rounds as soon as a simulated mean score reaches this (the
-            score is 1 when solved): SSUP's "act once a simulation looks good enough".
-            ``inf`` never stops early.
+            score is 1 when solved, so 0.99 means "solved in every simulation"): SSUP's "act
+            once a simulation looks good enough". ``inf`` never stops early.
+        choose_by: How the attempt is chosen among the candidates simulated for it: the best
+            mean simulated score (``"mental"``, the paper's rule), or, with
+            ``learn_from_mental``, the highest GP posterior mean once their estimates are in
+            the data (``"posterior"``: an estimate is then weighed against real outcomes of
+            actions with similar effects).
         beta: UCB exploration weight: ``mean + sqrt(beta) * std`` (botorch's convention).
         kernel_variant: ``"psd"`` or ``"paper"`` (see :class:`PhysicsInformedKernel`).
         noise: Noise of the mental simulator (SSUP defaults).
@@ -189,9 +197,10 @@ class CausalPIKConfig:
     confirm_top: int = 0
     confirm_samples: int = 2
     mental_rounds: int = 1
-    first_mental_rounds: int | None = None
+    first_mental_rounds: int | None = 4
     learn_from_mental: bool = True
-    act_threshold: float = math.inf
+    act_threshold: float = 0.99
+    choose_by: Literal["mental", "posterior"] = "mental"
     beta: float = 2.0
     kernel_variant: Literal["psd", "paper"] = "psd"
     noise: NoiseParams = field(default_factory=NoiseParams)
@@ -213,7 +222,8 @@ class CausalPIKConfig:
             overrides: Fields to change from that configuration.
         """
         base = dict(num_candidates=500, prior_candidates=0, candidate_snap=0.0,
-                    prior=ObjectPrior(), learn_from_mental=False)
+                    prior=ObjectPrior(), learn_from_mental=False, first_mental_rounds=None,
+                    act_threshold=math.inf)
         return cls(**{**base, **overrides})
 
     def __post_init__(self) -> None:
@@ -229,6 +239,9 @@ class CausalPIKConfig:
                 raise ValueError(f"CausalPIKConfig.{name} must be finite and >= 0, got {value!r}")
         if self.first_mental_rounds is not None and self.first_mental_rounds < 1:
             raise ValueError("CausalPIKConfig.first_mental_rounds must be >= 1 or None")
+        if self.choose_by not in ("mental", "posterior"):
+            raise ValueError(f"CausalPIKConfig.choose_by must be 'mental' or 'posterior', "
+                             f"got {self.choose_by!r}")
         if not (self.beta >= 0 and math.isfinite(self.beta)):
             raise ValueError("CausalPIKConfig.beta must be finite and non-negative")
 
@@ -437,7 +450,33 @@ class BOAgent:
                 self._add_data(state, top, scores)
             if best[0] >= c.act_threshold:
                 break
+        if c.choose_by == "posterior" and c.learn_from_mental and len(simulated) > 1:
+            chosen = self._best_posterior_mean(state, list(simulated))
+            if chosen is not None:
+                return chosen
         return best[1]
+
+    def _best_posterior_mean(self, state: _State, actions: list[Action]) -> Action | None:
+        r"""The action with the highest GP posterior mean, on the data so far (mental estimates
+        included) and the last fitted hyperparameters; ``None`` on numerical trouble."""
+        t = time.perf_counter()
+        try:
+            with warnings.catch_warnings():
+                for w in (InputDataWarning, NumericalWarning):
+                    warnings.simplefilter("ignore", w)
+                model = self.make_model(state.train_X, state.train_Y, state.effects)
+                if state.hyper:
+                    model.load_state_dict(state.hyper, strict=False)
+                model.eval()
+                with torch.no_grad():
+                    mean = model.posterior(state.space.encode(actions)).mean.squeeze(-1)
+        except NUMERICAL_ERRORS:
+            return None
+        finally:
+            state.tick("posterior", t)
+        if not torch.isfinite(mean).all():
+            return None
+        return actions[int(torch.argmax(mean))]
 
     @staticmethod
     def _add_data(state: _State, actions: list[Action], scores: list[float],
