@@ -15,7 +15,7 @@ import statistics
 from pik_kernel.benchmark import agent_factory, build_agent
 from puzzles.library import load_puzzle
 
-AGENTS = ("causal-pik", "rbf", "ssup", "random")
+AGENTS = ("causal-pik", "causal-pik-paper", "rbf", "ssup", "random")
 
 
 def main() -> None:
