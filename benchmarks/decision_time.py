@@ -10,7 +10,8 @@ pay for set-up, e.g. Causal-PIK's candidate effects) and of later ones.
 from __future__ import annotations
 
 import argparse
-import statistics
+
+from decision_stats import print_table  # benchmarks/ is the script's folder
 
 from pik_kernel.benchmark import agent_factory, build_agent
 from puzzles.library import load_puzzle
@@ -30,13 +31,7 @@ def main() -> None:
             for name, agent in agents.items():
                 episode = agent.solve(load_puzzle(level), max_attempts=10, seed=seed)
                 times[name].append([a.decision_time for a in episode.attempts])
-    print("| agent | attempts | median (s) | first attempts (s) | later attempts (s) |")
-    print("|---|---|---|---|---|")
-    for name, eps in times.items():
-        every = [t for e in eps for t in e]
-        later = [t for e in eps for t in e[1:]] or [float("nan")]
-        print(f"| {name} | {len(every)} | {statistics.median(every):.3f} | "
-              f"{statistics.median(e[0] for e in eps):.3f} | {statistics.median(later):.3f} |")
+    print_table({name: [e for e in eps if e] for name, eps in times.items()})
 
 
 if __name__ == "__main__":
