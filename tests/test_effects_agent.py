@@ -304,7 +304,8 @@ def test_new_options_are_validated():
 
 def test_first_attempt_thinks_longer_and_posterior_choice(basic, monkeypatch):
     config = CausalPIKConfig(num_candidates=64, prior_candidates=32, num_top=3,
-                             mental_samples=1, first_mental_rounds=3, choose_by="posterior")
+                             mental_samples=1, first_mental_rounds=3, choose_by="posterior",
+                             act_threshold=float("inf"))
     agent = CausalPIKAgent(config)
     rounds, chosen = [], []
     monkeypatch.setattr(agent, "_acquisition",
