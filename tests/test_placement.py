@@ -34,11 +34,14 @@ def test_legal_actions_are_unchanged_and_hopeless_ones_dropped(bridge):
     out = snap_vertical(bridge, [legal, deep], max_shift=8.0, step=4.0)
     assert out[0] == legal
     assert out[1] is None  # the floor's surface is more than 8 px above
+    assert snap_vertical(bridge, [legal, deep], max_shift=0.0) == [legal, None]  # drop only
 
 
 def test_bad_arguments_name_the_value(bridge):
     with pytest.raises(ValueError, match="step"):
         snap_vertical(bridge, [Action("obj1", 1.0, 1.0)], step=0.0)
+    with pytest.raises(ValueError, match="max_shift"):
+        snap_vertical(bridge, [Action("obj1", 1.0, 1.0)], max_shift=2.0, step=4.0)
     with pytest.raises(ValueError, match="margin"):
         snap_vertical(bridge, [Action("obj1", 1.0, 1.0)], margin=-1.0)
 

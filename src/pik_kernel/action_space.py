@@ -189,8 +189,6 @@ class VTActionSpace(ActionSpace):
     def snap(self, actions: Sequence[Any], max_shift: float) -> list[Action | None]:
         r"""Illegal placements move vertically onto the nearest surface
         (:func:`puzzles.placement.snap_vertical`, ``max_shift`` in px; 0 drops them)."""
-        if max_shift <= 0:
-            return super().snap(actions, max_shift)
         return snap_vertical(self.puzzle, actions, max_shift=max_shift)
 
     def _sobol_to_actions(self, U: Tensor) -> list[Action]:

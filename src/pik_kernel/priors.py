@@ -59,12 +59,7 @@ def _first_legal(puzzle: Puzzle, tools: list[str], xy: np.ndarray,
     candidates: list[Action | None] = [None] * len(actions)
     idx = np.flatnonzero(inside)
     if idx.size:
-        inner = [actions[i] for i in idx]
-        if snap > 0:
-            kept = snap_vertical(puzzle, inner, max_shift=snap)
-        else:
-            kept = [a if ok else None
-                    for a, ok in zip(inner, puzzle.legal_mask(inner), strict=True)]
+        kept = snap_vertical(puzzle, [actions[i] for i in idx], max_shift=snap)
         for i, a in zip(idx, kept, strict=True):
             candidates[i] = a
     for a in candidates:
@@ -172,10 +167,7 @@ class ObjectPrior:
                 (xy[:, 1] < puzzle.height)
             acts = [Action(t, float(x), float(y))
                     for t, (x, y), ok in zip(tools, xy, inside, strict=True) if ok]
-            if self.snap > 0:
-                kept = [a for a in snap_vertical(puzzle, acts, max_shift=self.snap) if a]
-            else:
-                kept = [a for a, ok in zip(acts, puzzle.legal_mask(acts), strict=True) if ok]
+            kept = [a for a in snap_vertical(puzzle, acts, max_shift=self.snap) if a]
             out += kept[:n - len(out)]
         return out
 

@@ -39,7 +39,7 @@ def snap_vertical(puzzle: Puzzle, actions: Sequence[Any], max_shift: float = 60.
     Args:
         puzzle: The puzzle.
         actions: ``n`` actions; legal ones are returned unchanged.
-        max_shift: Largest vertical move (px).
+        max_shift: Largest vertical move (px); 0 moves nothing (illegal actions give ``None``).
         step: Spacing (px) of the coarse search.
         margin: Clearance (px) kept from the surface the point was snapped to.
         refine: Bisection steps after the coarse search (precision ``step / 2**refine``).
@@ -50,17 +50,20 @@ def snap_vertical(puzzle: Puzzle, actions: Sequence[Any], max_shift: float = 60.
         :meth:`~puzzles.rollout.Puzzle.legal_mask`.
 
     Raises:
-        ValueError: a non-positive ``step`` or ``max_shift < step``, or a negative ``margin``
-            or ``refine``.
+        ValueError: a non-positive ``step``, ``0 < max_shift < step`` or a negative
+            ``max_shift``, ``margin`` or ``refine``.
     """
-    if not step > 0 or not max_shift >= step:
+    if not step > 0 or not (max_shift == 0 or max_shift >= step):
         raise ValueError(f"need 0 < step <= max_shift, got step={step!r}, max_shift={max_shift!r}")
     if margin < 0 or refine < 0:
         raise ValueError(f"margin and refine must be non-negative, got {margin!r}, {refine!r}")
     acts = [puzzle.check_action(a) for a in actions]
     out: list[Action | None] = list(acts)
     bad = np.flatnonzero(~puzzle.legal_mask(acts)) if acts else np.zeros(0, int)
-    if not bad.size:
+    if not max_shift:
+        for i in bad:
+            out[i] = None
+    if not bad.size or not max_shift:
         return out
     offs = _offsets(max_shift, step)
     trial = [Action(acts[i].tool, acts[i].x, acts[i].y + d) for i in bad for d in offs]

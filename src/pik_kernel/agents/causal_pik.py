@@ -47,7 +47,8 @@ from __future__ import annotations
 import math
 import time
 import warnings
-from contextlib import ExitStack
+from collections.abc import Iterator
+from contextlib import ExitStack, contextmanager
 from dataclasses import dataclass, field, replace
 from typing import Literal
 
@@ -92,6 +93,15 @@ def _default_prior() -> ObjectPrior:
 
 def _scene_noise_only() -> NoiseParams:
     return replace(NoiseParams(), collision_direction=0.0, collision_elasticity=0.0)
+
+
+@contextmanager
+def _quiet() -> Iterator[None]:
+    """Silence botorch's and linear_operator's routine warnings (tiny data, jitter)."""
+    with warnings.catch_warnings():
+        for w in (InputDataWarning, OptimizationWarning, NumericalWarning):
+            warnings.simplefilter("ignore", w)
+        yield
 
 
 class NumericalTrouble(ValueError):
@@ -318,9 +328,7 @@ class BOAgent:
     def _acquisition(self, state: _State, robust: bool) -> Tensor:
         r"""UCB values of the ``m`` candidates (``m``), fitting the model first."""
         with ExitStack() as stack:
-            stack.enter_context(warnings.catch_warnings())
-            for w in (InputDataWarning, OptimizationWarning, NumericalWarning):
-                warnings.simplefilter("ignore", w)
+            stack.enter_context(_quiet())
             if robust:
                 stack.enter_context(gpytorch.settings.cholesky_jitter(
                     float_value=self.config.jitter, double_value=self.config.jitter))
@@ -369,32 +377,31 @@ class BOAgent:
             extra = c.prior.sample_batch(state.puzzle, c.prior_candidates, rng)
             actions = actions + extra
             X = torch.cat([X, state.space.encode(extra)])
-        state.cand_actions, state.cand_X = actions, X
+        state.cand_actions, state.cand_X = [], X[:0]
+        self._extend_candidates(state, actions, X)
+
+    @staticmethod
+    def _extend_candidates(state: _State, actions: list[Action], X: Tensor) -> None:
+        r"""Add candidates to the pool, simulating their effects ahead of use."""
         if state.effects is not None and len(actions):
             t = time.perf_counter()
             state.effects.prefetch(X)
             state.tick("effects", t)
+        state.cand_actions = state.cand_actions + actions
+        state.cand_X = torch.cat([state.cand_X, X])
 
     def _add_local_candidates(self, state: _State, rng: np.random.Generator) -> None:
         r"""Add ``local_candidates`` perturbations of the best training actions to the pool."""
         c = self.config
-        actions = state.space.decode(state.train_X)
         best = np.argsort(-state.train_Y.squeeze(-1).numpy(), kind="stable")[:c.local_centres]
-        centres = [actions[i] for i in best]
+        centres = [state.rows[i][0] for i in best]
         picks = rng.integers(len(centres), size=c.local_candidates)
         offsets = rng.normal(0.0, c.local_sigma, size=(c.local_candidates, 2))
         drawn = [Action(centres[k].tool, centres[k].x + dx, centres[k].y + dy)
                  for k, (dx, dy) in zip(picks, offsets, strict=True)]
         new = [a for a in state.space.snap(drawn, c.candidate_snap) if a is not None]
-        if not new:
-            return
-        X = state.space.encode(new)
-        if state.effects is not None:
-            t = time.perf_counter()
-            state.effects.prefetch(X)
-            state.tick("effects", t)
-        state.cand_actions = state.cand_actions + new
-        state.cand_X = torch.cat([state.cand_X, X])
+        if new:
+            self._extend_candidates(state, new, state.space.encode(new))
 
     def _decide(self, state: _State, attempt: int, rng: np.random.Generator,
                 notes: list[str]) -> Action:
@@ -413,26 +420,13 @@ class BOAgent:
                     notes.append(f"attempt {attempt}: no untried candidate; prior fallback")
                     return self._fallback(state, rng)
                 break
-            values = None
-            for robust in (False, True):
-                try:
-                    values = self._acquisition(state, robust)
-                    break
-                except NUMERICAL_ERRORS as err:
-                    stage = "robust retry" if robust else "fit"
-                    notes.append(f"attempt {attempt}: GP {stage} failed "
-                                 f"({type(err).__name__}: {str(err)[:120]})")
-            if values is None:
+            top = self._top_by_ucb(state, keep, attempt, rng, notes)
+            if top is None:
                 if best is not None:
                     break
                 action = self._fallback(state, rng)
                 notes.append(f"attempt {attempt}: fallback to best prior action {action}")
                 return action
-            # Highest UCB first; ties (e.g. every candidate whose effects are all zero looks
-            # the same to the Causal-PIK kernel) are broken at random, not by Sobol order.
-            ucb = np.round(values[keep].double().numpy(), 9)
-            ranked = np.lexsort((rng.random(len(keep)), -ucb))[:c.num_top]
-            top = [state.cand_actions[keep[i]] for i in ranked]
             k = attempt if round_ == 0 else 1_000 * attempt + round_  # fresh samples per round
             seeds = [10_000 + k * c.mental_samples + j for j in range(c.mental_samples)]
             scores = [self._mental_score(state, a, seeds) for a in top]
@@ -456,14 +450,32 @@ class BOAgent:
                 return chosen
         return best[1]
 
+    def _top_by_ucb(self, state: _State, keep: list[int], attempt: int,
+                    rng: np.random.Generator, notes: list[str]) -> list[Action] | None:
+        r"""The ``num_top`` candidates among ``keep`` with the highest UCB (fitting the GP,
+        with the robust retry); ``None`` if both fits failed."""
+        for robust in (False, True):
+            try:
+                values = self._acquisition(state, robust)
+                break
+            except NUMERICAL_ERRORS as err:
+                stage = "robust retry" if robust else "fit"
+                notes.append(f"attempt {attempt}: GP {stage} failed "
+                             f"({type(err).__name__}: {str(err)[:120]})")
+        else:
+            return None
+        # Highest UCB first; ties (e.g. every candidate whose effects are all zero looks the
+        # same to the Causal-PIK kernel) are broken at random, not by Sobol order.
+        ucb = np.round(values[keep].double().numpy(), 9)
+        ranked = np.lexsort((rng.random(len(keep)), -ucb))[:self.config.num_top]
+        return [state.cand_actions[keep[i]] for i in ranked]
+
     def _best_posterior_mean(self, state: _State, actions: list[Action]) -> Action | None:
         r"""The action with the highest GP posterior mean, on the data so far (mental estimates
         included) and the last fitted hyperparameters; ``None`` on numerical trouble."""
         t = time.perf_counter()
         try:
-            with warnings.catch_warnings():
-                for w in (InputDataWarning, NumericalWarning):
-                    warnings.simplefilter("ignore", w)
+            with _quiet():
                 model = self.make_model(state.train_X, state.train_Y, state.effects)
                 if state.hyper:
                     model.load_state_dict(state.hyper, strict=False)

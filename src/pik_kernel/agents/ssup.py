@@ -431,12 +431,7 @@ class _Run:
             cands = [Action(tool, float(x), float(y)) for x, y in pts[inside]]
             if not cands:
                 continue
-            if self.cfg.snap > 0:
-                kept = snap_vertical(puzzle, cands, max_shift=self.cfg.snap)
-            else:
-                kept = [a if ok else None
-                        for a, ok in zip(cands, puzzle.legal_mask(cands), strict=True)]
-            for a in kept:
+            for a in snap_vertical(puzzle, cands, max_shift=self.cfg.snap):
                 if a is not None and not self.near_failure(a) and puzzle.is_legal(a):
                     return a
         return None
