@@ -323,3 +323,22 @@ def test_first_attempt_thinks_longer_and_posterior_choice(basic, monkeypatch):
         CausalPIKConfig(choose_by="best")
     with pytest.raises(ValueError, match="first_mental_rounds"):
         CausalPIKConfig(first_mental_rounds=0)
+
+
+def test_rounds_draw_their_worlds_from_the_scene_pool(basic, monkeypatch):
+    config = CausalPIKConfig(num_candidates=64, prior_candidates=32, num_top=2,
+                             mental_samples=2, scene_pool=5, first_mental_rounds=3,
+                             act_threshold=float("inf"))
+    agent = CausalPIKAgent(config)
+    used = []
+    monkeypatch.setattr(agent, "_mental_score",
+                        lambda state, action, seeds, _f=agent._mental_score:
+                        used.append(tuple(seeds)) or _f(state, action, seeds))
+    ep = agent.solve(basic, max_attempts=2, seed=1)
+    rounds = [s for s in used if s[0] >= 10_000][::config.num_top]  # one entry per round
+    assert rounds[:3] == [(10_000, 10_001), (10_002, 10_003), (10_004, 10_000)]
+    assert len(rounds) == 3 + (len(ep.attempts) - 1)
+    with pytest.raises(ValueError, match="scene_pool"):
+        CausalPIKConfig(scene_pool=2)  # fewer worlds than mental_samples
+    paper = CausalPIKConfig.paper()
+    assert paper.scene_pool is None and not paper.counterfactual

@@ -13,6 +13,7 @@ from hypothesis import strategies as st
 from puzzles import geometry
 from puzzles.library import load_puzzle, load_puzzle_spec
 from puzzles.noise import (
+    REDRAW,
     WALL_NAMES,
     MentalSimulator,
     NoiseParams,
@@ -31,6 +32,7 @@ from puzzles.score import (
     convex_polygon_distance,
     goal_distance,
     goal_distances,
+    imagined_score,
     score,
     score_from_distances,
     shaped_value,
@@ -39,6 +41,7 @@ from puzzles.spec import parse_spec
 from puzzles.world import COLTYPE_PLACED, COLTYPE_SENSOR, COLTYPE_SOLID, Simulation
 
 SOLVING = ("obj1", 90, 400)  # solves Basic in the true world
+SOLVING_UNSUPPORT = ("obj1", 107, 511)  # solves Unsupport in the true world
 ACTIONS = [SOLVING, ("obj3", 90, 500), ("obj2", 90, 300), ("obj3", 100, 100), None]
 
 
@@ -459,3 +462,53 @@ def point_polygon_distance(px: float, py: float, vertices: list) -> float:
         t = 0.0 if length2 == 0 else max(0.0, min(1.0, ((px - ax) * ex + (py - ay) * ey) / length2))
         best = min(best, math.hypot(px - (ax + t * ex), py - (ay + t * ey)))
     return 0.0 if inside else best
+
+
+@pytest.fixture(scope="module")
+def unsupport() -> Puzzle:
+    return load_puzzle("Unsupport")  # the noise alone solves most of its imagined worlds
+
+
+def test_conditioned_worlds_agree_with_the_real_no_action_outcome(unsupport):
+    free = MentalSimulator(unsupport, seed=5)
+    kept = MentalSimulator(unsupport, seed=5, condition_on_baseline=True)
+    seeds = range(8)
+    assert any(free.baseline(s).solved for s in seeds)  # the failure mode being fixed
+    assert not any(kept.baseline(s).solved for s in seeds)
+    for s in seeds:  # a world that already agrees is not redrawn
+        if not free.baseline(s).solved:
+            _same(free.run(SOLVING_UNSUPPORT, seed=s), kept.run(SOLVING_UNSUPPORT, seed=s))
+            assert free.scene(s) == kept.scene(s)
+    assert kept.baseline(3) is kept.baseline(3)  # cached
+    _same(kept.baseline(3), MentalSimulator(unsupport, seed=5,
+                                            condition_on_baseline=True).baseline(3))
+
+
+def test_redraws_are_bounded(unsupport, monkeypatch):
+    sim = MentalSimulator(unsupport, seed=5, condition_on_baseline=True, max_redraws=2)
+    calls = []
+    original = sim._simulate
+
+    def always_solving_baseline(action, entropy, record):
+        if action is not None:
+            return original(action, entropy, record)
+        calls.append(entropy)
+        return Rollout(action=None, status="solved", time=1.0)
+
+    monkeypatch.setattr(sim, "_simulate", always_solving_baseline)
+    sim.run(SOLVING_UNSUPPORT, seed=0, record=False)
+    assert len(calls) == 3  # the sample and 2 redraws, all "solving": the first is kept
+    assert calls[1][-2:] == (REDRAW, 1) and calls[2][-2:] == (REDRAW, 2)
+
+
+def test_imagined_score_of_doing_nothing_is_zero(unsupport, basic):
+    for puzzle in (unsupport, basic):
+        sim = MentalSimulator(puzzle, seed=2, condition_on_baseline=True)
+        for s in range(4):
+            assert imagined_score(puzzle, sim, None, s) == 0.0
+            value = imagined_score(puzzle, sim, SOLVING, s)
+            assert 0.0 <= value <= 1.0
+    sim = MentalSimulator(basic, seed=2)
+    assert imagined_score(basic, sim, SOLVING, 0) == score(basic, sim.run(SOLVING, seed=0),
+                                                           d_0=goal_distance(basic,
+                                                                             sim.baseline(0)))

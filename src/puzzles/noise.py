@@ -74,6 +74,9 @@ WALL_NAMES = frozenset({"_LeftWall", "_BottomWall", "_RightWall", "_TopWall"})
 MAX_ATTEMPTS = 50
 """Default number of draws of moving-object noise per object before it is left in place."""
 
+REDRAW = 0x5EED
+"""Entropy marker of a redrawn sample (``condition_on_baseline``)."""
+
 RESOLVE_STEPS = 10
 RESOLVE_DT = 0.1
 
@@ -464,22 +467,35 @@ class MentalSimulator:
             ``(seed, s)``, sample ``i`` of ``run_many(..., seed=s)`` uses ``(seed, s, i)``.
         copy_first_point: see :func:`collision_noise`.
         max_attempts: see :func:`noisy_spec`.
-        cache_size: number of noisy scenes kept (by sample entropy) so that evaluating several
-            actions on the same samples draws each scene once.
+        cache_size: number of noisy scenes (and of their no-action rollouts, see
+            :meth:`baseline`) kept by sample entropy, so that evaluating several actions on
+            the same samples draws each scene once.
+        condition_on_baseline: Keep only imagined worlds that agree with what the agent knows
+            of the real one: doing nothing does not solve the puzzle. A sample whose noisy
+            no-action rollout solves is redrawn (entropy ``(..., REDRAW, r)``, ``r = 1, 2,
+            ...``), up to ``max_redraws`` times; a sample that already agrees is unchanged.
+            Without it, the noise alone solves 63 % of Unsupport's and 50 % of Unbox's noisy
+            scenes, and every action, one that touches nothing included, "solves" them.
+        max_redraws: Redraws per sample before the first draw is kept as it is.
     """
 
     def __init__(self, puzzle: Puzzle, params: NoiseParams | None = None, seed: int = 0, *,
                  copy_first_point: bool = False, max_attempts: int = MAX_ATTEMPTS,
-                 cache_size: int = 256):
+                 cache_size: int = 256, condition_on_baseline: bool = False,
+                 max_redraws: int = 20):
         self.puzzle = puzzle
         self.params = NoiseParams() if params is None else params
         self.seed = _check_seed(seed)
         self.copy_first_point = copy_first_point
         self.max_attempts = max_attempts
         self.cache_size = cache_size
+        self.condition_on_baseline = condition_on_baseline
+        self.max_redraws = max_redraws
         self._stream = np.random.default_rng(self.seed)
         self._contacts: SceneContacts | None = None
         self._scenes: OrderedDict[tuple[int, ...], PuzzleSpec] = OrderedDict()
+        self._baselines: OrderedDict[tuple[int, ...], Rollout] = OrderedDict()
+        self._resolved: OrderedDict[tuple[int, ...], tuple[int, ...]] = OrderedDict()
 
     def __repr__(self) -> str:
         return f"MentalSimulator({self.puzzle!r}, {self.params!r}, seed={self.seed})"
@@ -498,24 +514,29 @@ class MentalSimulator:
         scene, collisions = np.random.SeedSequence(list(entropy)).spawn(2)
         return np.random.default_rng(scene), np.random.default_rng(collisions)
 
+    def _cached(self, cache: OrderedDict, key: tuple[int, ...], make: Callable[[], Any]) -> Any:
+        """``cache[key]``, made and stored (least recently used evicted) if missing."""
+        value = cache.get(key)
+        if value is None:
+            value = make()
+            if self.cache_size > 0:
+                cache[key] = value
+                if len(cache) > self.cache_size:
+                    cache.popitem(last=False)
+        else:
+            cache.move_to_end(key)
+        return value
+
     def _scene(self, entropy: tuple[int, ...], rng: np.random.Generator) -> PuzzleSpec:
         if not self.params.scene_noise:
             return self.puzzle.spec
-        spec = self._scenes.get(entropy)
-        if spec is None:
-            contacts = self.contacts if (self.params.position_static
-                                         or self.params.position_moving) else None
-            spec = noisy_spec(self.puzzle.spec, self.params, rng, contacts=contacts,
-                              max_attempts=self.max_attempts)
-            if self.cache_size > 0:
-                self._scenes[entropy] = spec
-                if len(self._scenes) > self.cache_size:
-                    self._scenes.popitem(last=False)
-        else:
-            self._scenes.move_to_end(entropy)
-        return spec
+        contacts = self.contacts if (self.params.position_static
+                                     or self.params.position_moving) else None
+        return self._cached(self._scenes, entropy, lambda: noisy_spec(
+            self.puzzle.spec, self.params, rng, contacts=contacts,
+            max_attempts=self.max_attempts))
 
-    def _run(self, action: Any, entropy: tuple[int, ...], record: bool) -> Rollout:
+    def _simulate(self, action: Any, entropy: tuple[int, ...], record: bool) -> Rollout:
         scene_rng, collision_rng = self._generators(entropy)
         spec = self._scene(entropy, scene_rng)
         hook = None
@@ -524,10 +545,33 @@ class MentalSimulator:
                                    copy_first_point=self.copy_first_point)
         return self.puzzle.run(action, record=record, spec=spec, on_build=hook)
 
+    def _no_action(self, entropy: tuple[int, ...]) -> Rollout:
+        return self._cached(self._baselines, entropy,
+                            lambda: self._simulate(None, entropy, record=True))
+
+    def _resolve(self, entropy: tuple[int, ...]) -> tuple[int, ...]:
+        """The entropy actually used for a sample (see ``condition_on_baseline``)."""
+        if not self.condition_on_baseline:
+            return entropy
+        return self._cached(self._resolved, entropy, lambda: next(
+            (e for e in (entropy if r == 0 else entropy + (REDRAW, r)
+                         for r in range(self.max_redraws + 1))
+             if not self._no_action(e).solved), entropy))
+
+    def _run(self, action: Any, entropy: tuple[int, ...], record: bool) -> Rollout:
+        return self._simulate(action, self._resolve(entropy), record)
+
     def scene(self, seed: int) -> PuzzleSpec:
         """The noisy scene of sample ``seed`` (as used by :meth:`run` with that seed)."""
-        entropy = (self.seed, _check_seed(seed))
+        entropy = self._resolve((self.seed, _check_seed(seed)))
         return self._scene(entropy, self._generators(entropy)[0])
+
+    def baseline(self, seed: int) -> Rollout:
+        r"""The no-action rollout of sample ``seed`` (recorded, cached): the counterfactual of
+        that imagined world, against which a mental rollout on the same sample is scored
+        (:func:`puzzles.score.imagined_score`). Its collision noise is drawn as for any run
+        with that seed."""
+        return self._no_action(self._resolve((self.seed, _check_seed(seed))))
 
     def run(self, action: Any, seed: int | None = None, record: bool = True) -> Rollout:
         r"""One noisy rollout.

@@ -47,10 +47,12 @@ from __future__ import annotations
 import math
 import weakref
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
 from puzzles import geometry
+from puzzles.noise import MentalSimulator
 from puzzles.rollout import ILLEGAL, Puzzle, Rollout
 from puzzles.spec import ANY, PuzzleSpec
 from puzzles.world import Simulation
@@ -310,3 +312,24 @@ def score(puzzle: Puzzle, rollout: Rollout, beta: float = DEFAULT_BETA,
     if d_0 is None:
         d_0 = baseline_distance(puzzle)
     return score_from_distances(goal_distance(puzzle, rollout), d_0, False, beta, unsolved_scale)
+
+
+def imagined_score(puzzle: Puzzle, sim: MentalSimulator, action: Any, seed: int,
+                   beta: float = DEFAULT_BETA, unsolved_scale: float = UNSOLVED_SCALE) -> float:
+    r"""The score of one mental rollout, against the no-action rollout of the same noisy scene.
+
+    Scored against the true baseline instead, a noisy scene in which the target merely starts
+    or rolls a little closer to the goal gives every action, one that touches nothing
+    included, the same positive score; against its own counterfactual
+    (:meth:`~puzzles.noise.MentalSimulator.baseline`) such an action scores about 0, as it
+    does in the real world.
+
+    Args:
+        puzzle: the puzzle.
+        sim: its mental simulator.
+        action: the action (as for :meth:`~puzzles.rollout.Puzzle.run`).
+        seed: the noise sample (see :meth:`~puzzles.noise.MentalSimulator.run`).
+        beta, unsolved_scale: as for :func:`score`.
+    """
+    d_0 = goal_distance(puzzle, sim.baseline(seed))
+    return score(puzzle, sim.run(action, seed=seed), beta, unsolved_scale, d_0=d_0)

@@ -75,7 +75,7 @@ from pik_kernel.kernels import PhysicsInformedKernel
 from pik_kernel.priors import ObjectPrior
 from puzzles import Action, Puzzle
 from puzzles.noise import MentalSimulator, NoiseParams
-from puzzles.score import score
+from puzzles.score import imagined_score, score
 
 __all__ = ["BOAgent", "CausalPIKAgent", "CausalPIKConfig", "NumericalTrouble", "RBFBOAgent",
            "paper_causal_pik", "paper_rbf"]
@@ -102,6 +102,11 @@ def _quiet() -> Iterator[None]:
         for w in (InputDataWarning, OptimizationWarning, NumericalWarning):
             warnings.simplefilter("ignore", w)
         yield
+
+
+def _round_index(attempt: int, round_: int) -> int:
+    """A distinct index per (attempt, round) of mental simulation, for fresh noise seeds."""
+    return attempt if round_ == 0 else 1_000 * attempt + round_
 
 
 class NumericalTrouble(ValueError):
@@ -177,6 +182,18 @@ class CausalPIKConfig:
         beta: UCB exploration weight: ``mean + sqrt(beta) * std`` (botorch's convention).
         kernel_variant: ``"psd"`` or ``"paper"`` (see :class:`PhysicsInformedKernel`).
         noise: Noise of the mental simulator (SSUP defaults).
+        counterfactual: Imagine only worlds where doing nothing fails, as it does in the real
+            one, and score each mental rollout against the no-action rollout of its own noisy
+            world (:func:`puzzles.score.imagined_score`; ``condition_on_baseline`` of
+            :class:`~puzzles.noise.MentalSimulator`). Without it the noise alone solves 63 %
+            of Unsupport's and 50 % of Unbox's imagined worlds, and an action that touches
+            nothing earns the score of whatever the noise did. False is the paper's loop.
+        scene_pool: The rounds of mental simulation draw their noisy worlds from a pool of
+            this many per episode, ``mental_samples`` at a time in turn (15: five rounds
+            before one repeats). A world is built (and, with ``counterfactual``, checked
+            against its no-action rollout) once, instead of once per round: on Unsupport,
+            where most draws are redrawn, fresh worlds cost seconds per decision. ``None``:
+            fresh worlds every round (the paper's loop).
         effect_noise: Noise of the simulator that computes candidates' effects (one fixed
             noisy scene); ``None`` uses the exact simulator. Default: SSUP's scene noise with
             collision noise off.
@@ -214,6 +231,8 @@ class CausalPIKConfig:
     beta: float = 2.0
     kernel_variant: Literal["psd", "paper"] = "psd"
     noise: NoiseParams = field(default_factory=NoiseParams)
+    counterfactual: bool = True
+    scene_pool: int | None = 15
     effect_noise: NoiseParams | None = field(default_factory=_scene_noise_only)
     effect_params: EffectParams = field(default_factory=EffectParams)
     prior: ObjectPrior = field(default_factory=_default_prior)
@@ -233,7 +252,7 @@ class CausalPIKConfig:
         """
         base = dict(num_candidates=500, prior_candidates=0, candidate_snap=0.0,
                     prior=ObjectPrior(), learn_from_mental=False, first_mental_rounds=None,
-                    act_threshold=math.inf)
+                    act_threshold=math.inf, counterfactual=False, scene_pool=None)
         return cls(**{**base, **overrides})
 
     def __post_init__(self) -> None:
@@ -247,6 +266,9 @@ class CausalPIKConfig:
             value = getattr(self, name)
             if not (math.isfinite(value) and value >= 0):
                 raise ValueError(f"CausalPIKConfig.{name} must be finite and >= 0, got {value!r}")
+        if self.scene_pool is not None and self.scene_pool < self.mental_samples:
+            raise ValueError(f"CausalPIKConfig.scene_pool must be None or >= mental_samples "
+                             f"({self.mental_samples}), got {self.scene_pool!r}")
         if self.first_mental_rounds is not None and self.first_mental_rounds < 1:
             raise ValueError("CausalPIKConfig.first_mental_rounds must be >= 1 or None")
         if self.choose_by not in ("mental", "posterior"):
@@ -273,6 +295,7 @@ class _State:
     cand_actions: list[Action] = field(default_factory=list)
     cand_X: Tensor | None = None
     mental_calls: int = 0
+    rounds: int = 0  # rounds of mental simulation so far
     hyper: dict[str, Tensor] = field(default_factory=dict)
     timings: dict[str, float] = field(default_factory=dict)
 
@@ -348,7 +371,10 @@ class BOAgent:
         t, vals = time.perf_counter(), []
         for s in seeds:
             state.mental_calls += 1
-            vals.append(score(state.puzzle, state.mental.run(action, seed=s)))
+            if self.config.counterfactual:
+                vals.append(imagined_score(state.puzzle, state.mental, action, s))
+            else:
+                vals.append(score(state.puzzle, state.mental.run(action, seed=s)))
         state.tick("mental", t)
         return float(np.mean(vals))
 
@@ -427,10 +453,10 @@ class BOAgent:
                 action = self._fallback(state, rng)
                 notes.append(f"attempt {attempt}: fallback to best prior action {action}")
                 return action
-            k = attempt if round_ == 0 else 1_000 * attempt + round_  # fresh samples per round
-            seeds = [10_000 + k * c.mental_samples + j for j in range(c.mental_samples)]
+            seeds = self._round_seeds(state, attempt, round_)
             scores = [self._mental_score(state, a, seeds) for a in top]
             if c.confirm_top:
+                k = _round_index(attempt, round_)
                 extra = [20_000 + k * c.confirm_samples + j for j in range(c.confirm_samples)]
                 n0, n1 = c.mental_samples, c.confirm_samples
                 for i in np.argsort(-np.asarray(scores), kind="stable")[:c.confirm_top]:
@@ -449,6 +475,16 @@ class BOAgent:
             if chosen is not None:
                 return chosen
         return best[1]
+
+    def _round_seeds(self, state: _State, attempt: int, round_: int) -> list[int]:
+        r"""The noise samples of one round of mental simulation: the next ``mental_samples``
+        of the episode's ``scene_pool`` in turn, or (no pool) fresh ones per round."""
+        c = self.config
+        if c.scene_pool:
+            start, state.rounds = state.rounds * c.mental_samples, state.rounds + 1
+            return [10_000 + (start + j) % c.scene_pool for j in range(c.mental_samples)]
+        return [10_000 + _round_index(attempt, round_) * c.mental_samples + j
+                for j in range(c.mental_samples)]
 
     def _top_by_ucb(self, state: _State, keep: list[int], attempt: int,
                     rng: np.random.Generator, notes: list[str]) -> list[Action] | None:
@@ -537,7 +573,8 @@ class BOAgent:
         if self.uses_effects:
             effects = SimulatorEffects(puzzle, space, c.effect_params, noise=c.effect_noise,
                                        seed=seed, n_jobs=c.effect_jobs)
-        mental = MentalSimulator(puzzle, c.noise, seed=seed)
+        mental = MentalSimulator(puzzle, c.noise, seed=seed,
+                                 condition_on_baseline=c.counterfactual)
         state = _State(puzzle, space, mental, effects, torch.zeros(0, space.dim,
                        dtype=space.dtype), torch.zeros(0, 1, dtype=space.dtype), [], [])
 

@@ -51,7 +51,7 @@ from pik_kernel.priors import ObjectPrior
 from puzzles import Action, Puzzle
 from puzzles.noise import MentalSimulator, NoiseParams
 from puzzles.placement import snap_vertical
-from puzzles.score import score
+from puzzles.score import imagined_score, score
 
 __all__ = ["GaussianMixturePolicy", "RunningStats", "SSUPAgent", "SSUPConfig"]
 
@@ -138,6 +138,9 @@ class SSUPConfig:
             instead of being redrawn; 0 redraws.
         noise: the mental simulator's noise (:class:`~puzzles.noise.NoiseParams`, SSUP's
             defaults).
+        counterfactual: imagine only worlds where doing nothing fails, and score rollouts
+            against their own world's no-action rollout (as
+            :attr:`~pik_kernel.agents.causal_pik.CausalPIKConfig.counterfactual`).
         scene_pool: number of noisy scenes the rollouts are drawn from; each estimate uses
             ``n_sims`` distinct scenes of the pool, chosen at random. A scene is built once
             (building one costs up to ~150 ms on the tower levels), and comparing candidates on
@@ -166,6 +169,7 @@ class SSUPConfig:
     prior_sigma: float = 25.0
     snap: float = 0.0
     noise: NoiseParams = field(default_factory=NoiseParams)
+    counterfactual: bool = False
     scene_pool: int = 12
     retry_radius: float = 10.0
     max_policy_tries: int = 50
@@ -380,7 +384,8 @@ class _Run:
         agent_ss, sim_ss = ss.spawn(2)
         self.rng = np.random.default_rng(agent_ss)
         self.sim = MentalSimulator(puzzle, self.cfg.noise,
-                                   seed=int(sim_ss.generate_state(1, np.uint64)[0] >> 1))
+                                   seed=int(sim_ss.generate_state(1, np.uint64)[0] >> 1),
+                                   condition_on_baseline=self.cfg.counterfactual)
         self.stats = RunningStats()
         self.failed: list[Action] = []
         self.n_rollouts = 0
@@ -391,6 +396,9 @@ class _Run:
         """Mean score of ``n_sims`` noisy rollouts on distinct scenes of the pool."""
         scenes = self.rng.choice(self.cfg.scene_pool, size=self.cfg.n_sims, replace=False)
         self.n_rollouts += self.cfg.n_sims
+        if self.cfg.counterfactual:
+            return float(np.mean([imagined_score(self.puzzle, self.sim, action, int(s))
+                                  for s in scenes]))
         return float(np.mean([score(self.puzzle, self.sim.run(action, seed=int(s)))
                               for s in scenes]))
 
