@@ -10,7 +10,13 @@ import pytest
 
 from pik_kernel.agents.base import Agent, Episode
 from pik_kernel.agents.random_agent import RandomAgent
-from pik_kernel.agents.ssup import GaussianMixturePolicy, RunningStats, SSUPAgent, SSUPConfig
+from pik_kernel.agents.ssup import (
+    GaussianMixturePolicy,
+    RunningStats,
+    SSUPAgent,
+    SSUPConfig,
+    _Run,
+)
 from pik_kernel.auccess import auccess
 from pik_kernel.priors import ObjectPrior, uniform_legal
 from puzzles import Action
@@ -117,6 +123,15 @@ def test_ssup_beats_random(basic, falling, ssup_basic, random_basic):
     ssup += [SSUPAgent().solve(falling, 10, s).attempts_to_solve for s in SEEDS]
     rand += [RandomAgent().solve(falling, 10, s).attempts_to_solve for s in SEEDS]
     assert auccess(ssup) >= auccess(rand) + 15, (ssup, rand)
+
+
+def test_counterfactual_ssup_imagines_only_worlds_where_doing_nothing_fails():
+    unsupport = load_puzzle("Unsupport")  # the noise alone solves most of its free worlds
+    free = _Run(SSUPAgent(), unsupport, 10, 0).sim
+    kept = _Run(SSUPAgent(SSUPConfig(counterfactual=True)), unsupport, 10, 0).sim
+    pool = range(SSUPConfig().scene_pool)
+    assert any(free.baseline(s).solved for s in pool)
+    assert not any(kept.baseline(s).solved for s in pool)
 
 
 # ---- the update rule ------------------------------------------------------------------------

@@ -185,15 +185,16 @@ class CausalPIKConfig:
         counterfactual: Imagine only worlds where doing nothing fails, as it does in the real
             one, and score each mental rollout against the no-action rollout of its own noisy
             world (:func:`puzzles.score.imagined_score`; ``condition_on_baseline`` of
-            :class:`~puzzles.noise.MentalSimulator`). Without it the noise alone solves 63 %
-            of Unsupport's and 50 % of Unbox's imagined worlds, and an action that touches
-            nothing earns the score of whatever the noise did. False is the paper's loop.
+            :class:`~puzzles.noise.MentalSimulator`). Without it the noise alone solves about
+            half of Unsupport's, Unbox's and Prevention_A's imagined worlds, where any action
+            "solves". Off by default: over 25 runs per level it scored 57.5 against 54.9
+            (bootstrap CIs overlap) for a longer decision, and it loses Unsupport (docs/results.md).
         scene_pool: The rounds of mental simulation draw their noisy worlds from a pool of
             this many per episode, ``mental_samples`` at a time in turn (15: five rounds
-            before one repeats). A world is built (and, with ``counterfactual``, checked
-            against its no-action rollout) once, instead of once per round: on Unsupport,
-            where most draws are redrawn, fresh worlds cost seconds per decision. ``None``:
-            fresh worlds every round (the paper's loop).
+            before one repeats), so a world is built (and, with ``counterfactual``, checked
+            against its no-action rollout) once instead of once per round. ``None`` (the
+            default): fresh worlds every round; with ``counterfactual`` a pool of 15 scored
+            52.4 against 55.3 for fresh worlds (8 runs per level).
         effect_noise: Noise of the simulator that computes candidates' effects (one fixed
             noisy scene); ``None`` uses the exact simulator. Default: SSUP's scene noise with
             collision noise off.
@@ -231,8 +232,8 @@ class CausalPIKConfig:
     beta: float = 2.0
     kernel_variant: Literal["psd", "paper"] = "psd"
     noise: NoiseParams = field(default_factory=NoiseParams)
-    counterfactual: bool = True
-    scene_pool: int | None = 15
+    counterfactual: bool = False
+    scene_pool: int | None = None
     effect_noise: NoiseParams | None = field(default_factory=_scene_noise_only)
     effect_params: EffectParams = field(default_factory=EffectParams)
     prior: ObjectPrior = field(default_factory=_default_prior)
@@ -252,7 +253,7 @@ class CausalPIKConfig:
         """
         base = dict(num_candidates=500, prior_candidates=0, candidate_snap=0.0,
                     prior=ObjectPrior(), learn_from_mental=False, first_mental_rounds=None,
-                    act_threshold=math.inf, counterfactual=False, scene_pool=None)
+                    act_threshold=math.inf)
         return cls(**{**base, **overrides})
 
     def __post_init__(self) -> None:
