@@ -1,11 +1,12 @@
 """How well the noisy mental simulator tells real solutions from real failures, per level.
 
-    python benchmarks/mental_fidelity.py [--worlds 20] [--actions 5] [--markdown F]
+    python benchmarks/mental_fidelity.py [--worlds 20] [--actions 5] [--noise JSON] [--markdown F]
 
 For each of the 20 original levels this draws the candidate set of a Causal-PIK episode
 (seed 0, the defaults), runs every candidate once in the true simulator, and takes up to
 ``--actions`` candidates that solve and as many legal ones that do not. Each is then run in
-``--worlds`` noisy worlds of :class:`~puzzles.noise.MentalSimulator` (SSUP's noise), free and
+``--worlds`` noisy worlds of :class:`~puzzles.noise.MentalSimulator` (SSUP's noise, or
+``NoiseParams`` fields overridden by ``--noise``, e.g. ``'{"position_moving": 2.5}'``), free and
 conditioned on the real no-action outcome (``condition_on_baseline``), and the table gives:
 how often doing nothing solves a free world, and how often a real solution and a real failure
 solve the imagined worlds. A mental simulator useful for choosing actions has the second well
@@ -15,6 +16,8 @@ above the third.
 from __future__ import annotations
 
 import argparse
+import dataclasses
+import json
 
 import numpy as np
 from candidate_coverage import candidates  # beside this script: the episode's candidate set
@@ -22,7 +25,7 @@ from joblib import Parallel, delayed
 
 from pik_kernel.agents.causal_pik import CausalPIKConfig
 from puzzles.library import ORIGINAL_LEVELS, load_puzzle
-from puzzles.noise import MentalSimulator
+from puzzles.noise import MentalSimulator, NoiseParams
 
 
 def solve_rate(sim: MentalSimulator, actions: list, worlds: int) -> float:
@@ -31,7 +34,7 @@ def solve_rate(sim: MentalSimulator, actions: list, worlds: int) -> float:
     return float(np.mean(runs)) if runs else float("nan")
 
 
-def level_row(level: str, worlds: int, n_actions: int, seed: int) -> dict:
+def level_row(level: str, worlds: int, n_actions: int, seed: int, noise: NoiseParams) -> dict:
     puzzle = load_puzzle(level)
     acts = candidates(puzzle, CausalPIKConfig(), seed)
     runs = [puzzle.run(a, record=False) for a in acts]
@@ -39,7 +42,7 @@ def level_row(level: str, worlds: int, n_actions: int, seed: int) -> dict:
     failing = [a for a, r in zip(acts, runs) if r.legal and not r.solved][:n_actions]
     row = {"level": level, "solving": len(solving)}
     for name, cond in (("free", False), ("conditioned", True)):
-        sim = MentalSimulator(puzzle, seed=seed, condition_on_baseline=cond)
+        sim = MentalSimulator(puzzle, noise, seed=seed, condition_on_baseline=cond)
         row[f"{name} nothing"] = float(np.mean([sim.baseline(s).solved for s in range(worlds)]))
         row[f"{name} solution"] = solve_rate(sim, solving, worlds)
         row[f"{name} failure"] = solve_rate(sim, failing, worlds)
@@ -52,10 +55,12 @@ def main() -> None:
     ap.add_argument("--actions", type=int, default=5, help="solving and failing actions each")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--jobs", type=int, default=-1)
+    ap.add_argument("--noise", default="{}", help="JSON object of NoiseParams fields to change")
     ap.add_argument("--markdown", help="also write the table to this file")
     args = ap.parse_args()
-    rows = Parallel(n_jobs=args.jobs)(delayed(level_row)(lv, args.worlds, args.actions, args.seed)
-                                      for lv in ORIGINAL_LEVELS)
+    noise = dataclasses.replace(NoiseParams(), **json.loads(args.noise))
+    rows = Parallel(n_jobs=args.jobs)(delayed(level_row)(lv, args.worlds, args.actions, args.seed,
+                                                         noise) for lv in ORIGINAL_LEVELS)
     keys = [k for k in rows[0] if k not in ("level", "solving")]
     lines = ["| level | solutions tried | " + " | ".join(keys) + " |",
              "|---|---|" + "---|" * len(keys)]
