@@ -21,6 +21,7 @@ from pik_kernel.auccess import auccess
 from pik_kernel.priors import ObjectPrior, uniform_legal
 from puzzles import Action
 from puzzles.library import load_puzzle
+from puzzles.noise import NoiseParams
 
 SEEDS = (0, 1, 2)
 
@@ -127,8 +128,10 @@ def test_ssup_beats_random(basic, falling, ssup_basic, random_basic):
 
 def test_counterfactual_ssup_imagines_only_worlds_where_doing_nothing_fails():
     unsupport = load_puzzle("Unsupport")  # the noise alone solves most of its free worlds
-    free = _Run(SSUPAgent(), unsupport, 10, 0).sim
-    kept = _Run(SSUPAgent(SSUPConfig(counterfactual=True)), unsupport, 10, 0).sim
+    ssup_noise = NoiseParams()  # 5 px: with less, a few worlds exhaust their redraws
+    free = _Run(SSUPAgent(SSUPConfig(noise=ssup_noise)), unsupport, 10, 0).sim
+    kept = _Run(SSUPAgent(SSUPConfig(noise=ssup_noise, counterfactual=True)), unsupport, 10,
+                0).sim
     pool = range(SSUPConfig().scene_pool)
     assert any(free.baseline(s).solved for s in pool)
     assert not any(kept.baseline(s).solved for s in pool)

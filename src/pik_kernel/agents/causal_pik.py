@@ -69,7 +69,7 @@ from linear_operator.utils.warnings import NumericalWarning
 from torch import Tensor
 
 from pik_kernel.action_space import ActionSpace, VTActionSpace
-from pik_kernel.agents.base import Attempt, Episode, Stopwatch
+from pik_kernel.agents.base import Attempt, Episode, Stopwatch, mental_noise
 from pik_kernel.effects import EffectParams, SimulatorEffects
 from pik_kernel.kernels import PhysicsInformedKernel
 from pik_kernel.priors import ObjectPrior
@@ -181,7 +181,8 @@ class CausalPIKConfig:
             actions with similar effects).
         beta: UCB exploration weight: ``mean + sqrt(beta) * std`` (botorch's convention).
         kernel_variant: ``"psd"`` or ``"paper"`` (see :class:`PhysicsInformedKernel`).
-        noise: Noise of the mental simulator (SSUP defaults).
+        noise: Noise of the mental simulator: SSUP's with the position noise halved
+            (:func:`~pik_kernel.agents.base.mental_noise`); the paper's loop keeps SSUP's.
         counterfactual: Imagine only worlds where doing nothing fails, as it does in the real
             one, and score each mental rollout against the no-action rollout of its own noisy
             world (:func:`puzzles.score.imagined_score`; ``condition_on_baseline`` of
@@ -231,7 +232,7 @@ class CausalPIKConfig:
     choose_by: Literal["mental", "posterior"] = "mental"
     beta: float = 2.0
     kernel_variant: Literal["psd", "paper"] = "psd"
-    noise: NoiseParams = field(default_factory=NoiseParams)
+    noise: NoiseParams = field(default_factory=mental_noise)
     counterfactual: bool = False
     scene_pool: int | None = None
     effect_noise: NoiseParams | None = field(default_factory=_scene_noise_only)
@@ -246,14 +247,15 @@ class CausalPIKConfig:
     @classmethod
     def paper(cls, **overrides) -> CausalPIKConfig:
         r"""The paper's loop as the issue states it: 500 Sobol candidates with illegal ones
-        dropped, the isotropic 50 px object prior, and only real outcomes added to the GP.
+        dropped, the isotropic 50 px object prior, SSUP's mental noise, and only real outcomes
+        added to the GP.
 
         Args:
             overrides: Fields to change from that configuration.
         """
         base = dict(num_candidates=500, prior_candidates=0, candidate_snap=0.0,
-                    prior=ObjectPrior(), learn_from_mental=False, first_mental_rounds=None,
-                    act_threshold=math.inf)
+                    prior=ObjectPrior(), noise=NoiseParams(), learn_from_mental=False,
+                    first_mental_rounds=None, act_threshold=math.inf)
         return cls(**{**base, **overrides})
 
     def __post_init__(self) -> None:

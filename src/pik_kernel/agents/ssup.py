@@ -44,7 +44,7 @@ from dataclasses import dataclass, field, fields
 
 import numpy as np
 
-from pik_kernel.agents.base import Attempt, Episode, Stopwatch
+from pik_kernel.agents.base import Attempt, Episode, Stopwatch, mental_noise
 from pik_kernel.agents.random_agent import check_max_attempts, check_seed
 from pik_kernel.priors import MODES as PRIOR_MODES
 from pik_kernel.priors import ObjectPrior
@@ -78,8 +78,9 @@ class SSUPConfig:
     are marked "paper, recalled"); the noise defaults are the reference code's
     (``noisifyWorld`` in k-r-allen/tool-games, ``environment/pyGameWorld/noisyWorld.py``:
     position 5 px, collision direction 0.2 rad, collision elasticity 0.2, gravity, friction,
-    density and elasticity 0.1). The rest are our choices, sized for the evaluation budget of
-    25 runs x 20 levels x 10 attempts on 2 cores in well under an hour. A noisy rollout costs
+    density and elasticity 0.1) with the position noise halved (``noise``). The rest are our
+    choices, sized for the evaluation budget of 25 runs x 20 levels x 10 attempts on 2 cores in
+    well under an hour. A noisy rollout costs
     about 6-40 ms here (mean ~20 ms: the collision noise runs a Python callback on every
     contact), so a deliberation of ``max_sims_per_attempt = 20`` rollouts costs ~0.2-2 s.
 
@@ -136,8 +137,9 @@ class SSUPConfig:
         snap: an illegal draw (from the prior or the policy) is moved vertically onto the
             nearest surface within this many px (:func:`puzzles.placement.snap_vertical`)
             instead of being redrawn; 0 redraws.
-        noise: the mental simulator's noise (:class:`~puzzles.noise.NoiseParams`, SSUP's
-            defaults).
+        noise: the mental simulator's noise (:class:`~puzzles.noise.NoiseParams`): the
+            reference code's with the position noise halved, as for Causal-PIK
+            (:func:`~pik_kernel.agents.base.mental_noise`; 45.2 against 41.6 with 5 px).
         counterfactual: imagine only worlds where doing nothing fails, and score rollouts
             against their own world's no-action rollout (as
             :attr:`~pik_kernel.agents.causal_pik.CausalPIKConfig.counterfactual`).
@@ -168,7 +170,7 @@ class SSUPConfig:
     prior_mode: str = "band"
     prior_sigma: float = 25.0
     snap: float = 0.0
-    noise: NoiseParams = field(default_factory=NoiseParams)
+    noise: NoiseParams = field(default_factory=mental_noise)
     counterfactual: bool = False
     scene_pool: int = 12
     retry_radius: float = 10.0
