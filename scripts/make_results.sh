@@ -16,7 +16,9 @@ for agent in causal-pik rbf ssup; do  # the defaults with SSUP's own 5 px positi
     --config '{"noise": {"position_static": 5, "position_moving": 5}}' \
     --out "results/vt-$agent-5px.jsonl"
 done
-.venv/bin/pik-bench summary results/vt-*.jsonl --plots docs/img --markdown docs/results-table.md
+.venv/bin/pik-bench summary results/vt-*.jsonl --markdown docs/results-table.md
+.venv/bin/pik-bench summary results/vt-{causal-pik,rbf,ssup,random,causal-pik-paper,causal-pik-5px}.jsonl \
+  --plots docs/img  # the plots show the main rows only
 .venv/bin/python benchmarks/decision_time.py
 .venv/bin/python benchmarks/candidate_coverage.py --markdown docs/coverage.md
 .venv/bin/python benchmarks/mental_fidelity.py

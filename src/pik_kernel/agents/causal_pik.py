@@ -188,8 +188,9 @@ class CausalPIKConfig:
             world (:func:`puzzles.score.imagined_score`; ``condition_on_baseline`` of
             :class:`~puzzles.noise.MentalSimulator`). Without it the noise alone solves about
             half of Unsupport's, Unbox's and Prevention_A's imagined worlds, where any action
-            "solves". Off by default: over 25 runs per level it scored 57.5 against 54.9
-            (bootstrap CIs overlap) for a longer decision, and it loses Unsupport (docs/results.md).
+            "solves". Off by default: over 25 runs per level (5 px position noise) it scored
+            57.5 against 54.9 (bootstrap CIs overlap) for a longer decision, and it loses
+            Unsupport (docs/results.md).
         scene_pool: The rounds of mental simulation draw their noisy worlds from a pool of
             this many per episode, ``mental_samples`` at a time in turn (15: five rounds
             before one repeats), so a world is built (and, with ``counterfactual``, checked
