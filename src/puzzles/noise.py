@@ -474,7 +474,7 @@ class MentalSimulator:
             of the real one: doing nothing does not solve the puzzle. A sample whose noisy
             no-action rollout solves is redrawn (entropy ``(..., REDRAW, r)``, ``r = 1, 2,
             ...``), up to ``max_redraws`` times; a sample that already agrees is unchanged.
-            Without it, the noise alone solves 63 % of Unsupport's and 50 % of Unbox's noisy
+            Without it, SSUP's noise alone solves about half of Unsupport's and Unbox's noisy
             scenes, and every action, one that touches nothing included, "solves" them.
         max_redraws: Redraws per sample before the first draw is kept as it is.
     """
@@ -553,10 +553,15 @@ class MentalSimulator:
         """The entropy actually used for a sample (see ``condition_on_baseline``)."""
         if not self.condition_on_baseline:
             return entropy
-        return self._cached(self._resolved, entropy, lambda: next(
-            (e for e in (entropy if r == 0 else entropy + (REDRAW, r)
-                         for r in range(self.max_redraws + 1))
-             if not self._no_action(e).solved), entropy))
+        return self._cached(self._resolved, entropy, lambda: self._first_agreeing(entropy))
+
+    def _first_agreeing(self, entropy: tuple[int, ...]) -> tuple[int, ...]:
+        """The first of the sample and its redraws whose no-action rollout fails, else the
+        sample itself."""
+        for e in [entropy] + [entropy + (REDRAW, r) for r in range(1, self.max_redraws + 1)]:
+            if not self._no_action(e).solved:
+                return e
+        return entropy
 
     def _run(self, action: Any, entropy: tuple[int, ...], record: bool) -> Rollout:
         return self._simulate(action, self._resolve(entropy), record)

@@ -46,6 +46,7 @@ from __future__ import annotations
 
 import math
 import weakref
+from collections.abc import Iterable
 from dataclasses import dataclass
 from typing import Any
 
@@ -333,3 +334,22 @@ def imagined_score(puzzle: Puzzle, sim: MentalSimulator, action: Any, seed: int,
     """
     d_0 = goal_distance(puzzle, sim.baseline(seed))
     return score(puzzle, sim.run(action, seed=seed), beta, unsolved_scale, d_0=d_0)
+
+
+def mental_score(puzzle: Puzzle, sim: MentalSimulator, action: Any, seeds: Iterable[int],
+                 counterfactual: bool = False) -> float:
+    r"""The mean score of the mental rollouts of ``action`` on the samples ``seeds``.
+
+    Args:
+        puzzle: the puzzle.
+        sim: its mental simulator.
+        action: the action (as for :meth:`~puzzles.rollout.Puzzle.run`).
+        seeds: the noise samples (see :meth:`~puzzles.noise.MentalSimulator.run`).
+        counterfactual: score each rollout against its own world's no-action rollout
+            (:func:`imagined_score`) instead of the true one's (:func:`score`).
+    """
+    if counterfactual:
+        values = [imagined_score(puzzle, sim, action, s) for s in seeds]
+    else:
+        values = [score(puzzle, sim.run(action, seed=s)) for s in seeds]
+    return float(np.mean(values))

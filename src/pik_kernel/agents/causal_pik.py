@@ -75,7 +75,7 @@ from pik_kernel.kernels import PhysicsInformedKernel
 from pik_kernel.priors import ObjectPrior
 from puzzles import Action, Puzzle
 from puzzles.noise import MentalSimulator, NoiseParams
-from puzzles.score import imagined_score, score
+from puzzles.score import mental_score, score
 
 __all__ = ["BOAgent", "CausalPIKAgent", "CausalPIKConfig", "NumericalTrouble", "RBFBOAgent",
            "paper_causal_pik", "paper_rbf"]
@@ -372,15 +372,11 @@ class BOAgent:
 
     # ---------------------------------------------------------------- mental simulation
     def _mental_score(self, state: _State, action: Action, seeds: list[int]) -> float:
-        t, vals = time.perf_counter(), []
-        for s in seeds:
-            state.mental_calls += 1
-            if self.config.counterfactual:
-                vals.append(imagined_score(state.puzzle, state.mental, action, s))
-            else:
-                vals.append(score(state.puzzle, state.mental.run(action, seed=s)))
+        t = time.perf_counter()
+        state.mental_calls += len(seeds)
+        value = mental_score(state.puzzle, state.mental, action, seeds, self.config.counterfactual)
         state.tick("mental", t)
-        return float(np.mean(vals))
+        return value
 
     def _fallback(self, state: _State, rng: np.random.Generator) -> Action:
         r"""The best untried prior action by mental score (drawing more prior actions if all

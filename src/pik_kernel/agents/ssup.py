@@ -51,7 +51,7 @@ from pik_kernel.priors import ObjectPrior
 from puzzles import Action, Puzzle
 from puzzles.noise import MentalSimulator, NoiseParams
 from puzzles.placement import snap_vertical
-from puzzles.score import imagined_score, score
+from puzzles.score import mental_score, score
 
 __all__ = ["GaussianMixturePolicy", "RunningStats", "SSUPAgent", "SSUPConfig"]
 
@@ -80,9 +80,9 @@ class SSUPConfig:
     position 5 px, collision direction 0.2 rad, collision elasticity 0.2, gravity, friction,
     density and elasticity 0.1) with the position noise halved (``noise``). The rest are our
     choices, sized for the evaluation budget of 25 runs x 20 levels x 10 attempts on 2 cores in
-    well under an hour. A noisy rollout costs
-    about 6-40 ms here (mean ~20 ms: the collision noise runs a Python callback on every
-    contact), so a deliberation of ``max_sims_per_attempt = 20`` rollouts costs ~0.2-2 s.
+    well under an hour. A noisy rollout costs about 6-40 ms here (mean ~20 ms, mostly the
+    collision noise on every contact), so a deliberation of ``max_sims_per_attempt = 20``
+    rollouts costs ~0.2-2 s.
 
     Measured on the 20 original levels, 4 seeds each (mean AUCCESS over levels; the published
     SSUP runs score 57.8, uniformly random legal actions 12.3): these defaults 45.5; the
@@ -398,11 +398,8 @@ class _Run:
         """Mean score of ``n_sims`` noisy rollouts on distinct scenes of the pool."""
         scenes = self.rng.choice(self.cfg.scene_pool, size=self.cfg.n_sims, replace=False)
         self.n_rollouts += self.cfg.n_sims
-        if self.cfg.counterfactual:
-            return float(np.mean([imagined_score(self.puzzle, self.sim, action, int(s))
-                                  for s in scenes]))
-        return float(np.mean([score(self.puzzle, self.sim.run(action, seed=int(s)))
-                              for s in scenes]))
+        return mental_score(self.puzzle, self.sim, action, [int(s) for s in scenes],
+                            self.cfg.counterfactual)
 
     # ---- Update -----------------------------------------------------------------------------
     def learn(self, action: Action, reward: float, weight: float = 1.0,
