@@ -126,6 +126,18 @@ def test_ssup_beats_random(basic, falling, ssup_basic, random_basic):
     assert auccess(ssup) >= auccess(rand) + 15, (ssup, rand)
 
 
+def test_first_attempt_budget_applies_to_the_first_attempt_only(basic):
+    # An unreachable first threshold makes the first deliberation spend its whole budget; the
+    # later ones keep the default budget (attempt notes count the rollouts before each).
+    cfg = SSUPConfig(n_init_per_tool=1, first_max_sims=40, first_action_threshold=1.0,
+                     action_threshold=1.0)
+    ep = SSUPAgent(cfg).solve(load_puzzle("SeeSaw"), max_attempts=2, seed=0)
+    counts = [int(n.split(": ")[1].split()[0]) for n in ep.notes]
+    init = cfg.n_init_per_tool * 3 * cfg.n_sims
+    assert counts[0] == init + 40
+    assert len(counts) == 1 or counts[1] == cfg.max_sims_per_attempt
+
+
 def test_counterfactual_ssup_imagines_only_worlds_where_doing_nothing_fails():
     unsupport = load_puzzle("Unsupport")  # the noise alone solves most of its free worlds
     ssup_noise = NoiseParams()  # 5 px: with less, a few worlds exhaust their redraws
@@ -200,6 +212,7 @@ def test_running_stats_baseline():
     ("min_reward_std", 0.0), ("init_std", 1.0), ("min_std", 200.0), ("max_std", -1.0),
     ("prior_sigma", 0.0), ("prior_mode", "uniform"), ("noise", 0.1), ("scene_pool", 3),
     ("retry_radius", -1.0), ("max_policy_tries", 0), ("n_sims", True),
+    ("first_max_sims", 2), ("first_max_sims", 8.0), ("first_action_threshold", 1.5),
 ])
 def test_bad_config_raises_naming_the_field(field, value):
     with pytest.raises(ValueError, match=f"SSUPConfig.{field}"):

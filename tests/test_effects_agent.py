@@ -321,8 +321,16 @@ def test_first_attempt_thinks_longer_and_posterior_choice(basic, monkeypatch):
     assert [c.action for c in ep.attempts] == chosen
     with pytest.raises(ValueError, match="choose_by"):
         CausalPIKConfig(choose_by="best")
-    with pytest.raises(ValueError, match="first_mental_rounds"):
-        CausalPIKConfig(first_mental_rounds=0)
+    for bad in (0, (2, 0), 1.5, True):
+        with pytest.raises(ValueError, match="first_mental_rounds"):
+            CausalPIKConfig(first_mental_rounds=bad)
+
+
+def test_rounds_follow_the_first_attempts_schedule():
+    agent = CausalPIKAgent(CausalPIKConfig(first_mental_rounds=[6, 3], mental_rounds=2))
+    assert agent.config.first_mental_rounds == (6, 3)
+    assert [agent._rounds(a) for a in (1, 2, 3, 10)] == [6, 3, 2, 2]
+    assert CausalPIKAgent(CausalPIKConfig(first_mental_rounds=None))._rounds(1) == 1
 
 
 def test_rounds_draw_their_worlds_from_the_scene_pool(basic, monkeypatch):

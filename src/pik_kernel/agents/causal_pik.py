@@ -164,10 +164,11 @@ class CausalPIKConfig:
         mental_rounds: Rounds of "fit, rank by UCB, simulate the ``num_top`` best not yet
             simulated" per attempt; the attempt executes the best mean simulated score of all
             rounds. 1 is the paper's loop.
-        first_mental_rounds: ``mental_rounds`` for the first attempt only (``None``: the same).
-            The first attempt weighs most in AUCCESS and its decision already pays for the
-            candidates' effects, so thinking longer there costs little of the median
-            decision time.
+        first_mental_rounds: ``mental_rounds`` for the first attempt only (``None``: the same),
+            or a sequence of them for the first attempts in turn (``(10, 3)``: 10 rounds for
+            the first attempt, 3 for the second, ``mental_rounds`` after). The first attempt
+            weighs most in AUCCESS and its decision already pays for the candidates' effects,
+            so thinking longer there costs little of the median decision time.
         learn_from_mental: Add every mental estimate (action, mean simulated score) to the
             GP's training data, as the prior's initial points are, so later rounds and
             attempts learn from imagined outcomes too (False: only real outcomes are added).
@@ -227,7 +228,7 @@ class CausalPIKConfig:
     confirm_top: int = 0
     confirm_samples: int = 2
     mental_rounds: int = 1
-    first_mental_rounds: int | None = 4
+    first_mental_rounds: int | tuple[int, ...] | None = 4
     learn_from_mental: bool = True
     act_threshold: float = 0.99
     choose_by: Literal["mental", "posterior"] = "mental"
@@ -273,8 +274,13 @@ class CausalPIKConfig:
         if self.scene_pool is not None and self.scene_pool < self.mental_samples:
             raise ValueError(f"CausalPIKConfig.scene_pool must be None or >= mental_samples "
                              f"({self.mental_samples}), got {self.scene_pool!r}")
-        if self.first_mental_rounds is not None and self.first_mental_rounds < 1:
-            raise ValueError("CausalPIKConfig.first_mental_rounds must be >= 1 or None")
+        if isinstance(self.first_mental_rounds, (list, tuple)):
+            self.first_mental_rounds = tuple(self.first_mental_rounds)
+        first = self.first_mental_rounds
+        rounds = first if isinstance(first, tuple) else () if first is None else (first,)
+        if not all(isinstance(r, int) and not isinstance(r, bool) and r >= 1 for r in rounds):
+            raise ValueError(f"CausalPIKConfig.first_mental_rounds must be None, an integer "
+                             f">= 1 or a sequence of them, got {first!r}")
         if self.choose_by not in ("mental", "posterior"):
             raise ValueError(f"CausalPIKConfig.choose_by must be 'mental' or 'posterior', "
                              f"got {self.choose_by!r}")
@@ -436,8 +442,7 @@ class BOAgent:
             self._add_local_candidates(state, rng)
         best: tuple[float, Action] | None = None
         simulated: set[Action] = set()
-        rounds = c.first_mental_rounds if attempt == 1 and c.first_mental_rounds else \
-            c.mental_rounds
+        rounds = self._rounds(attempt)
         for round_ in range(rounds):
             keep = [i for i, a in enumerate(state.cand_actions)
                     if a not in state.tried and a not in simulated]
@@ -475,6 +480,12 @@ class BOAgent:
             if chosen is not None:
                 return chosen
         return best[1]
+
+    def _rounds(self, attempt: int) -> int:
+        r"""Rounds of mental simulation before ``attempt`` (1-based)."""
+        first = self.config.first_mental_rounds
+        schedule = first if isinstance(first, tuple) else () if first is None else (first,)
+        return schedule[attempt - 1] if attempt <= len(schedule) else self.config.mental_rounds
 
     def _round_seeds(self, state: _State, attempt: int, round_: int) -> list[int]:
         r"""The noise samples of one round of mental simulation: the next ``mental_samples``

@@ -107,6 +107,12 @@ class SSUPConfig:
             number of imagined samples without one above threshold (a fitted parameter in the
             paper, of the order of a few samples); 20 = 5 candidates of ``n_sims`` rollouts,
             which is ~0.2-2 s per decision here.
+        first_max_sims: ``max_sims_per_attempt`` for the first attempt only (``None``: the
+            same). The first attempt weighs most in AUCCESS; this gives SSUP the longer first
+            deliberation that Causal-PIK's ``first_mental_rounds`` gives it, for a comparison
+            at equal thinking budgets (docs/results.md).
+        first_action_threshold: ``action_threshold`` for the first attempt only (``None``: the
+            same).
         epsilon: probability that a candidate comes from the prior instead of the policy
             (SSUP's epsilon-greedy exploration). 0.3 keeps one candidate in three exploring
             while the policy concentrates.
@@ -159,6 +165,8 @@ class SSUPConfig:
     n_sims: int = 4
     action_threshold: float = 0.6
     max_sims_per_attempt: int = 20
+    first_max_sims: int | None = None
+    first_action_threshold: float | None = None
     epsilon: float = 0.3
     learning_rate: float = 0.25
     real_weight: float = 3.0
@@ -189,8 +197,14 @@ class SSUPConfig:
         if self.max_sims_per_attempt < self.n_sims:
             raise _bad("max_sims_per_attempt", f">= n_sims ({self.n_sims})",
                        self.max_sims_per_attempt)
-        for name in ("action_threshold", "epsilon"):
+        if self.first_max_sims is not None and (
+                not _is_int(self.first_max_sims) or self.first_max_sims < self.n_sims):
+            raise _bad("first_max_sims", f"None or an integer >= n_sims ({self.n_sims})",
+                       self.first_max_sims)
+        for name in ("action_threshold", "epsilon", "first_action_threshold"):
             v = getattr(self, name)
+            if v is None and name.startswith("first_"):
+                continue
             if not _is_real(v) or not 0 <= v <= 1:
                 raise _bad(name, "a number in [0, 1]", v)
         for name in ("learning_rate", "real_weight", "advantage_clip", "min_reward_std",
@@ -486,21 +500,27 @@ class _Run:
                 self.policy.update(c.action, adv, cfg.learning_rate)
         return cands
 
-    def deliberate(self, pool: list[_Candidate]) -> tuple[_Candidate, str]:
-        """Imagine until an estimate reaches the threshold or the budget is spent."""
+    def deliberate(self, pool: list[_Candidate], first: bool = False) -> tuple[_Candidate, str]:
+        """Imagine until an estimate reaches the threshold or the budget is spent (the first
+        attempt's own budget and threshold when ``first``)."""
         cfg = self.cfg
+        budget, threshold = cfg.max_sims_per_attempt, cfg.action_threshold
+        if first:
+            budget = cfg.first_max_sims if cfg.first_max_sims is not None else budget
+            threshold = cfg.first_action_threshold if cfg.first_action_threshold is not None \
+                else threshold
         pool = [c for c in pool if not self.near_failure(c.action)]
         best = max(pool, key=lambda c: c.reward, default=None)
-        if best is not None and best.reward >= cfg.action_threshold:
+        if best is not None and best.reward >= threshold:
             return best, "threshold"
         sims = 0
-        while sims + cfg.n_sims <= cfg.max_sims_per_attempt:
+        while sims + cfg.n_sims <= budget:
             c = self.candidate()
             sims += cfg.n_sims
             self.learn(c.action, c.reward)
             if best is None or c.reward > best.reward:
                 best = c
-            if c.reward >= cfg.action_threshold:
+            if c.reward >= threshold:
                 return c, "threshold"
         return best, "best"
 
@@ -511,7 +531,7 @@ class _Run:
         pool = self.initialise()
         before = 0  # the first attempt's count includes the initialisation
         for i in range(1, self.max_attempts + 1):
-            chosen, why = self.deliberate(pool)
+            chosen, why = self.deliberate(pool, first=i == 1)
             pool = []
             decision_time = watch.lap()
             a = chosen.action
