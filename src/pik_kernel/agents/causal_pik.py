@@ -128,9 +128,11 @@ class CausalPIKConfig:
       each object's width (``ObjectPrior(mode="extent")``), as the reference SSUP runs do;
     * every mental estimate joins the GP's data (``learn_from_mental``), as the 9 initial
       mental estimates do in the paper, instead of only real outcomes;
-    * the first attempt, which weighs most in AUCCESS, thinks for up to 4 rounds of "fit,
+    * the first attempt, which weighs most in AUCCESS, thinks for up to 10 rounds of "fit,
       rank, simulate the 5 best" (``first_mental_rounds``), stopping as soon as a candidate
       solved in all its simulations (``act_threshold = 0.99``); later attempts take one.
+      Over 25 runs per level: 48.3 with one round, 58.2 with up to 4 and 65.2 with up to 10
+      (docs/results.md).
 
     Attributes:
         num_prior: Initial actions drawn from the object prior (scored mentally, not attempts).
@@ -228,7 +230,7 @@ class CausalPIKConfig:
     confirm_top: int = 0
     confirm_samples: int = 2
     mental_rounds: int = 1
-    first_mental_rounds: int | tuple[int, ...] | None = 4
+    first_mental_rounds: int | tuple[int, ...] | None = 10
     learn_from_mental: bool = True
     act_threshold: float = 0.99
     choose_by: Literal["mental", "posterior"] = "mental"

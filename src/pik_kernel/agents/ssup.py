@@ -108,9 +108,11 @@ class SSUPConfig:
             paper, of the order of a few samples); 20 = 5 candidates of ``n_sims`` rollouts,
             which is ~0.2-2 s per decision here.
         first_max_sims: ``max_sims_per_attempt`` for the first attempt only (``None``: the
-            same). The first attempt weighs most in AUCCESS; this gives SSUP the longer first
-            deliberation that Causal-PIK's ``first_mental_rounds`` gives it, for a comparison
-            at equal thinking budgets (docs/results.md).
+            same). The first attempt weighs most in AUCCESS, and Causal-PIK may imagine up to
+            159 rollouts before it (9 prior estimates and 10 rounds of 5 candidates x 3); 124
+            gives SSUP the same cap (36 initial rollouts + 124) for a comparison at equal
+            thinking budgets. SSUP still acts as soon as an estimate passes
+            ``action_threshold``.
         first_action_threshold: ``action_threshold`` for the first attempt only (``None``: the
             same).
         epsilon: probability that a candidate comes from the prior instead of the policy
@@ -165,7 +167,7 @@ class SSUPConfig:
     n_sims: int = 4
     action_threshold: float = 0.6
     max_sims_per_attempt: int = 20
-    first_max_sims: int | None = None
+    first_max_sims: int | None = 124
     first_action_threshold: float | None = None
     epsilon: float = 0.3
     learning_rate: float = 0.25
