@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The measurements behind docs/results.md (about 3 h on 2 cores), then the tables and plots.
+# The measurements behind docs/results.md (about 5 h on 2 cores), then the tables and plots.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 for agent in causal-pik rbf ssup random causal-pik-paper rbf-paper; do
@@ -11,13 +11,21 @@ done
 .venv/bin/pik-bench vt --agent causal-pik --runs 25 --label causal-pik-1round --no-progress \
   --config '{"first_mental_rounds": null, "act_threshold": Infinity, "noise": {"position_static": 5, "position_moving": 5}}' \
   --out results/vt-causal-pik-1round.jsonl
-for agent in causal-pik rbf ssup; do  # the defaults with SSUP's own 5 px position noise
+# The previous defaults: a shorter first deliberation (up to 4 rounds; SSUP 20 rollouts) ...
+for agent in causal-pik rbf; do
+  .venv/bin/pik-bench vt --agent "$agent" --runs 25 --label "$agent-first4" --no-progress \
+    --config '{"first_mental_rounds": 4}' --out "results/vt-$agent-first4.jsonl"
   .venv/bin/pik-bench vt --agent "$agent" --runs 25 --label "$agent-5px" --no-progress \
-    --config '{"noise": {"position_static": 5, "position_moving": 5}}' \
-    --out "results/vt-$agent-5px.jsonl"
+    --config '{"first_mental_rounds": 4, "noise": {"position_static": 5, "position_moving": 5}}' \
+    --out "results/vt-$agent-5px.jsonl"  # ... and with SSUP's own 5 px position noise
 done
+.venv/bin/pik-bench vt --agent ssup --runs 25 --label ssup-first20 --no-progress \
+  --config '{"first_max_sims": null}' --out results/vt-ssup-first20.jsonl
+.venv/bin/pik-bench vt --agent ssup --runs 25 --label ssup-5px --no-progress \
+  --config '{"first_max_sims": null, "noise": {"position_static": 5, "position_moving": 5}}' \
+  --out results/vt-ssup-5px.jsonl
 .venv/bin/pik-bench summary results/vt-*.jsonl --markdown docs/results-table.md
-.venv/bin/pik-bench summary results/vt-{causal-pik,rbf,ssup,random,causal-pik-paper,causal-pik-5px}.jsonl \
+.venv/bin/pik-bench summary results/vt-{causal-pik,rbf,ssup,random,causal-pik-paper,causal-pik-first4}.jsonl \
   --plots docs/img  # the plots show the main rows only
 .venv/bin/python benchmarks/decision_time.py
 .venv/bin/python benchmarks/candidate_coverage.py --markdown docs/coverage.md

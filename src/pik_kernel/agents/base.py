@@ -88,7 +88,8 @@ class Stopwatch:
 
 def mental_noise() -> NoiseParams:
     r"""The agents' default mental noise: SSUP's, with the position noise halved (2.5 px for
-    static groups and for moving objects). Over 25 runs per level it lifted Causal-PIK from
-    54.9 to 58.2, the RBF ablation from 46.9 to 49.1 and SSUP from 41.6 to 45.2 (the value
-    was chosen on the benchmark levels themselves: an optimistic estimate; docs/results.md)."""
+    static groups and for moving objects). Over 25 runs per level (with the then shorter first
+    deliberations: 4 rounds, SSUP 20 rollouts) it lifted Causal-PIK from 54.9 to 58.2, the RBF
+    ablation from 46.9 to 49.1 and SSUP from 41.6 to 45.2 (the value was chosen on the
+    benchmark levels themselves: an optimistic estimate; docs/results.md)."""
     return replace(NoiseParams(), position_static=2.5, position_moving=2.5)

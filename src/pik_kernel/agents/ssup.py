@@ -85,7 +85,8 @@ class SSUPConfig:
     rollouts costs ~0.2-2 s.
 
     Measured on the 20 original levels, 4 seeds each (mean AUCCESS over levels; the published
-    SSUP runs score 57.8, uniformly random legal actions 12.3): these defaults 45.5; the
+    SSUP runs score 57.8, uniformly random legal actions 12.3): these defaults (then with 5 px
+    position noise and no ``first_max_sims``) 45.5; the
     isotropic 50 px prior instead of the band 36.3; ``action_threshold`` 0.5 or 0.7: 44.3,
     45.1; ``epsilon`` 0.15: 45.3; ``max_sims_per_attempt`` 32: 46.0 (for ~1.2x the time). With
     4 seeds the standard error of such a mean is about 4 points, so only the prior matters.
@@ -147,7 +148,8 @@ class SSUPConfig:
             instead of being redrawn; 0 redraws.
         noise: the mental simulator's noise (:class:`~puzzles.noise.NoiseParams`): the
             reference code's with the position noise halved, as for Causal-PIK
-            (:func:`~pik_kernel.agents.base.mental_noise`; 45.2 against 41.6 with 5 px).
+            (:func:`~pik_kernel.agents.base.mental_noise`; 45.2 against 41.6 with 5 px, both
+            without ``first_max_sims``).
         counterfactual: imagine only worlds where doing nothing fails, and score rollouts
             against their own world's no-action rollout (as
             :attr:`~pik_kernel.agents.causal_pik.CausalPIKConfig.counterfactual`).
