@@ -2,7 +2,8 @@
 # The measurements behind docs/results.md (about 5 h on 2 cores), then the tables and plots.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-for agent in causal-pik rbf ssup random causal-pik-paper rbf-paper; do
+.venv/bin/pik-bench vt --agent causal-pik --runs 50 --out results/vt-causal-pik.jsonl --no-progress
+for agent in rbf ssup random causal-pik-paper rbf-paper; do
   .venv/bin/pik-bench vt --agent "$agent" --runs 25 --out "results/vt-$agent.jsonl" --no-progress
 done
 .venv/bin/pik-bench vt --agent causal-pik-paper --runs 25 --label causal-pik-paper-band \

@@ -132,7 +132,7 @@ class CausalPIKConfig:
       rank, simulate the 5 best" (``first_mental_rounds``), stopping as soon as a candidate
       solved in all its simulations (``act_threshold = 0.99``); later attempts take one.
       Over 25 runs per level: 48.3 with one round, 58.2 with up to 4 and 65.2 with up to 10
-      (docs/results.md).
+      (64.2 over 50 runs; docs/results.md).
 
     Attributes:
         num_prior: Initial actions drawn from the object prior (scored mentally, not attempts).
