@@ -327,10 +327,11 @@ def test_first_attempt_thinks_longer_and_posterior_choice(basic, monkeypatch):
 
 
 def test_rounds_follow_the_first_attempts_schedule():
-    agent = CausalPIKAgent(CausalPIKConfig(first_mental_rounds=[6, 3], mental_rounds=2))
-    assert agent.config.first_mental_rounds == (6, 3)
-    assert [agent._rounds(a) for a in (1, 2, 3, 10)] == [6, 3, 2, 2]
-    assert CausalPIKAgent(CausalPIKConfig(first_mental_rounds=None))._rounds(1) == 1
+    config = CausalPIKConfig(first_mental_rounds=[6, 3], mental_rounds=2)
+    assert config.first_mental_rounds == (6, 3)
+    assert [config.rounds(a) for a in (1, 2, 3, 10)] == [6, 3, 2, 2]
+    assert CausalPIKConfig(first_mental_rounds=None).rounds(1) == 1
+    assert [CausalPIKConfig().rounds(a) for a in (1, 2)] == [10, 1]
 
 
 def test_rounds_draw_their_worlds_from_the_scene_pool(basic, monkeypatch):

@@ -262,6 +262,16 @@ class CausalPIKConfig:
                     first_mental_rounds=None, act_threshold=math.inf)
         return cls(**{**base, **overrides})
 
+    def _first_rounds(self) -> tuple:
+        first = self.first_mental_rounds
+        return first if isinstance(first, tuple) else () if first is None else (first,)
+
+    def rounds(self, attempt: int) -> int:
+        r"""Rounds of mental simulation before ``attempt`` (1-based): ``first_mental_rounds``
+        in turn, then ``mental_rounds``."""
+        schedule = self._first_rounds()
+        return schedule[attempt - 1] if attempt <= len(schedule) else self.mental_rounds
+
     def __post_init__(self) -> None:
         for name in ("num_prior", "prior_samples", "num_candidates", "num_top",
                      "mental_samples", "effect_jobs", "local_centres", "mental_rounds",
@@ -278,11 +288,10 @@ class CausalPIKConfig:
                              f"({self.mental_samples}), got {self.scene_pool!r}")
         if isinstance(self.first_mental_rounds, (list, tuple)):
             self.first_mental_rounds = tuple(self.first_mental_rounds)
-        first = self.first_mental_rounds
-        rounds = first if isinstance(first, tuple) else () if first is None else (first,)
-        if not all(isinstance(r, int) and not isinstance(r, bool) and r >= 1 for r in rounds):
+        if not all(isinstance(r, int) and not isinstance(r, bool) and r >= 1
+                   for r in self._first_rounds()):
             raise ValueError(f"CausalPIKConfig.first_mental_rounds must be None, an integer "
-                             f">= 1 or a sequence of them, got {first!r}")
+                             f">= 1 or a sequence of them, got {self.first_mental_rounds!r}")
         if self.choose_by not in ("mental", "posterior"):
             raise ValueError(f"CausalPIKConfig.choose_by must be 'mental' or 'posterior', "
                              f"got {self.choose_by!r}")
@@ -444,7 +453,7 @@ class BOAgent:
             self._add_local_candidates(state, rng)
         best: tuple[float, Action] | None = None
         simulated: set[Action] = set()
-        rounds = self._rounds(attempt)
+        rounds = c.rounds(attempt)
         for round_ in range(rounds):
             keep = [i for i, a in enumerate(state.cand_actions)
                     if a not in state.tried and a not in simulated]
@@ -482,12 +491,6 @@ class BOAgent:
             if chosen is not None:
                 return chosen
         return best[1]
-
-    def _rounds(self, attempt: int) -> int:
-        r"""Rounds of mental simulation before ``attempt`` (1-based)."""
-        first = self.config.first_mental_rounds
-        schedule = first if isinstance(first, tuple) else () if first is None else (first,)
-        return schedule[attempt - 1] if attempt <= len(schedule) else self.config.mental_rounds
 
     def _round_seeds(self, state: _State, attempt: int, round_: int) -> list[int]:
         r"""The noise samples of one round of mental simulation: the next ``mental_samples``

@@ -207,7 +207,7 @@ class SSUPConfig:
                        self.first_max_sims)
         for name in ("action_threshold", "epsilon", "first_action_threshold"):
             v = getattr(self, name)
-            if v is None and name.startswith("first_"):
+            if v is None and name == "first_action_threshold":
                 continue
             if not _is_real(v) or not 0 <= v <= 1:
                 raise _bad(name, "a number in [0, 1]", v)
