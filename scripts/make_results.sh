@@ -31,6 +31,7 @@ done
 .venv/bin/python benchmarks/decision_time.py
 .venv/bin/python benchmarks/candidate_coverage.py --markdown docs/coverage.md
 .venv/bin/python benchmarks/mental_fidelity.py
+.venv/bin/python benchmarks/collision_noise_cost.py
 .venv/bin/python benchmarks/published_first_attempts.py
 .venv/bin/python benchmarks/posterior_figure.py
 mkdir -p docs/results && for f in results/vt-*.jsonl; do gzip -c "$f" > "docs/results/$(basename "$f").gz"; done
