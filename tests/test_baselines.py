@@ -213,6 +213,7 @@ def test_running_stats_baseline():
     ("prior_sigma", 0.0), ("prior_mode", "uniform"), ("noise", 0.1), ("scene_pool", 3),
     ("retry_radius", -1.0), ("max_policy_tries", 0), ("n_sims", True),
     ("first_max_sims", 2), ("first_max_sims", 8.0), ("first_action_threshold", 1.5),
+    ("settle", 1.0), ("settle", {"speed": 1.0, "tme": 2.0}),
 ])
 def test_bad_config_raises_naming_the_field(field, value):
     with pytest.raises(ValueError, match=f"SSUPConfig.{field}"):

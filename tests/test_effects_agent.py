@@ -20,6 +20,7 @@ from pik_kernel.effects_protocol import EffectModel
 from pik_kernel.kernels import PhysicsInformedKernel
 from puzzles import Action, Rollout
 from puzzles.library import load_puzzle
+from puzzles.rollout import SettleRule
 
 ON_BALL = Action("obj1", 90.0, 260.0)  # falls on Basic's ball from the upper left
 FAR = Action("obj1", 500.0, 500.0)  # falls to the floor far from the ball
@@ -331,7 +332,16 @@ def test_rounds_follow_the_first_attempts_schedule():
     assert config.first_mental_rounds == (6, 3)
     assert [config.rounds(a) for a in (1, 2, 3, 10)] == [6, 3, 2, 2]
     assert CausalPIKConfig(first_mental_rounds=None).rounds(1) == 1
-    assert [CausalPIKConfig().rounds(a) for a in (1, 2)] == [10, 1]
+    assert [CausalPIKConfig().rounds(a) for a in (1, 2)] == [20, 1]
+
+
+def test_settle_rule_config():
+    assert CausalPIKConfig().settle == SettleRule()
+    assert CausalPIKConfig.paper().settle is None  # the paper's loop runs every rollout out
+    assert CausalPIKConfig(settle={"speed": 3.0}).settle == SettleRule(speed=3.0)
+    for bad in ({"sped": 3.0}, {"duration": 0.0}, 2.0):
+        with pytest.raises(ValueError, match="CausalPIKConfig.settle|SettleRule.duration"):
+            CausalPIKConfig(settle=bad)
 
 
 def test_rounds_draw_their_worlds_from_the_scene_pool(basic, monkeypatch):

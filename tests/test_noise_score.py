@@ -22,7 +22,7 @@ from puzzles.noise import (
     scene_contacts,
     static_groups,
 )
-from puzzles.rollout import ILLEGAL, Puzzle, Rollout
+from puzzles.rollout import ILLEGAL, Puzzle, Rollout, SettleRule
 from puzzles.score import (
     DEFAULT_BETA,
     UNSOLVED_SCALE,
@@ -103,6 +103,49 @@ def test_no_noise_equals_true_simulator(basic, action):
 
 def test_no_noise_success_rate(basic):
     assert MentalSimulator(basic, NoiseParams.none()).success_rate(SOLVING, 3, seed=0) == 1.0
+
+
+# ---- stopping still rollouts early (SettleRule) ---------------------------------------------
+LOOSE = SettleRule(speed=1e6, angular_speed=1e6, duration=0.1)  # everything counts as still
+
+
+@pytest.mark.parametrize("field", ["speed", "angular_speed", "duration"])
+@given(bad=st.one_of(st.floats(max_value=0.0), st.just(math.inf), st.just(math.nan),
+                     st.just("1"), st.just(True), st.none()))
+@settings(max_examples=20, deadline=None)
+def test_settle_rule_validation_names_the_field(field, bad):
+    with pytest.raises(ValueError, match=rf"SettleRule\.{field}\b"):
+        SettleRule(**{field: bad})
+
+
+def test_settled_rollout_is_the_full_one_then_frozen():
+    """Until the rule fires the physics (and its collision noise) is the full run's; after it,
+    the last state is repeated to the time limit and the run ends unsolved."""
+    table = load_puzzle("Table_A")
+    action = ("obj1", 100, 400)  # lands on the table's left and rests there
+    full = MentalSimulator(table, seed=0).run(action, seed=1)
+    settled = MentalSimulator(table, seed=0, settle=SettleRule()).run(action, seed=1)
+    assert full.status == settled.status == "unsolved" and full.time == settled.time
+    assert np.array_equal(full.times, settled.times)
+    moved = np.abs(np.diff(settled.positions, axis=0)).max(axis=(1, 2)) > 0
+    stop = int(np.nonzero(moved)[0][-1]) + 2  # first frozen frame
+    assert stop < len(settled.times) // 2  # it settled well before the 20 s limit
+    assert np.array_equal(full.positions[:stop], settled.positions[:stop])
+    speeds = np.linalg.norm(settled.velocities[stop - 1], axis=1)
+    assert speeds.max() < SettleRule().speed
+
+
+def test_settle_never_stops_a_running_goal_timer(basic):
+    """A ball resting in the goal from the start still wins; the same rule stops a solving
+    action of Basic before its ball gets there."""
+    data = basic.spec.model_dump()
+    for obj in data["objects"]:
+        if obj["name"] == "Ball":
+            obj.update(center=(352.0, 20.0), radius=8.0)
+    resting = Puzzle(parse_spec(data))
+    assert resting.run(None, settle=LOOSE).solved
+    assert resting.run(None, settle=LOOSE).time == resting.run(None).time
+    assert basic.run(SOLVING).solved and not basic.run(SOLVING, settle=LOOSE).solved
 
 
 # ---- determinism and variability -------------------------------------------------------------

@@ -64,7 +64,7 @@ import numpy as np
 import pymunk as pm
 from pymunk._chipmunk_cffi import ffi, lib
 
-from puzzles.rollout import Puzzle, Rollout
+from puzzles.rollout import Puzzle, Rollout, SettleRule
 from puzzles.spec import PuzzleSpec, parse_spec
 from puzzles.world import COLTYPE_PLACED, COLTYPE_SOLID, Simulation
 
@@ -477,13 +477,18 @@ class MentalSimulator:
             Without it, SSUP's noise alone solves about half of Unsupport's and Unbox's noisy
             scenes, and every action, one that touches nothing included, "solves" them.
         max_redraws: Redraws per sample before the first draw is kept as it is.
+        settle: End a rollout's physics once its bodies are still (see
+            :class:`~puzzles.rollout.SettleRule`); ``None`` (the default) runs every rollout to
+            the win, sleep or the time limit. Collision noise keeps resting contacts
+            jittering, so noisy rollouts rarely sleep and most run the full time limit.
     """
 
     def __init__(self, puzzle: Puzzle, params: NoiseParams | None = None, seed: int = 0, *,
                  copy_first_point: bool = False, max_attempts: int = MAX_ATTEMPTS,
                  cache_size: int = 256, condition_on_baseline: bool = False,
-                 max_redraws: int = 20):
+                 max_redraws: int = 20, settle: SettleRule | None = None):
         self.puzzle = puzzle
+        self.settle = settle
         self.params = NoiseParams() if params is None else params
         self.seed = _check_seed(seed)
         self.copy_first_point = copy_first_point
@@ -543,7 +548,8 @@ class MentalSimulator:
         if self.params.collision_noise:
             hook = collision_noise(self.params, collision_rng,
                                    copy_first_point=self.copy_first_point)
-        return self.puzzle.run(action, record=record, spec=spec, on_build=hook)
+        return self.puzzle.run(action, record=record, spec=spec, on_build=hook,
+                               settle=self.settle)
 
     def _no_action(self, entropy: tuple[int, ...]) -> Rollout:
         return self._cached(self._baselines, entropy,

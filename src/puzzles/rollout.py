@@ -3,7 +3,10 @@
 A rollout records, every clock step (0.1 s), the position, angle, velocity and axis-aligned box
 of every dynamic object and of the placed tool. Illegal actions are never simulated. A run ends
 at the win, at the time limit, or early once every body sleeps (nothing can move again; the
-clock alone then decides whether a goal timer already running completes).
+clock alone then decides whether a goal timer already running completes). A :class:`SettleRule`
+can also end a run's physics once every body has been nearly still for a while with no goal
+timer running: an approximation meant for imagined rollouts, whose collision noise keeps
+resting contacts jittering so that bodies never fall asleep.
 """
 
 from __future__ import annotations
@@ -17,10 +20,54 @@ from typing import Any
 import numpy as np
 from pymunk._chipmunk import lib as _cp
 
+from puzzles.goals import NOT_IN
 from puzzles.spec import PuzzleSpec
 from puzzles.world import PLACEMENT_CHECK_STEP, Simulation, ToolProbe
 
 ILLEGAL, SOLVED, UNSOLVED = "illegal", "solved", "unsolved"
+
+
+@dataclass(frozen=True)
+class SettleRule:
+    r"""When a run whose bodies no longer move may stop before its time limit.
+
+    The physics stops once, for ``duration`` seconds of clock in a row, every dynamic body
+    (the tool included) moves slower than ``speed`` and turns slower than ``angular_speed``,
+    while no goal timer is running. The rest of the run is recorded as that last state, as for
+    sleeping bodies, so a settled run ends unsolved at the time limit. Unlike sleep this is not
+    exact: a body creeping below ``speed`` is frozen. It is meant for noisy imagined rollouts,
+    whose collision noise keeps resting contacts from ever sleeping.
+
+    Attributes:
+        speed: linear speed under which a body counts as still, px/s.
+        angular_speed: angular speed under which a body counts as still, rad/s.
+        duration: how long every body must stay still, clock seconds.
+
+    Raises:
+        ValueError: a threshold that is not a positive finite number (names the field).
+    """
+
+    speed: float = 2.0
+    angular_speed: float = 0.05
+    duration: float = 1.0
+
+    def __post_init__(self) -> None:
+        for name in ("speed", "angular_speed", "duration"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, (int, float)) or not (
+                    math.isfinite(value) and value > 0):
+                raise ValueError(f"SettleRule.{name} must be a positive finite number, "
+                                 f"got {value!r}")
+
+
+def _still(bodies: list, rule: SettleRule) -> bool:
+    """Whether every Chipmunk body in ``bodies`` is below the rule's speeds."""
+    v2, w = rule.speed ** 2, rule.angular_speed
+    for b in bodies:
+        v = _cp.cpBodyGetVelocity(b)
+        if v.x * v.x + v.y * v.y >= v2 or abs(_cp.cpBodyGetAngularVelocity(b)) >= w:
+            return False
+    return True
 
 
 class ActionError(ValueError):
@@ -147,6 +194,7 @@ def simulate(
     action: Action | None = None,
     record: bool = True,
     stop_when_asleep: bool = True,
+    settle: SettleRule | None = None,
 ) -> Rollout:
     """Run a prepared simulation (tool already placed) to the win or ``max_time``."""
     rec = _Recorder(sim) if record else None
@@ -154,6 +202,8 @@ def simulate(
         rec.record(0.0)
     t = 0.0
     asleep = False
+    bodies = [e.body._body for e in sim.dynamic_entities()] if settle else []
+    still_since = None
     while True:
         if asleep:
             sim.time += sim.clock_step  # sleeping bodies never move again: only the clock runs
@@ -163,6 +213,12 @@ def simulate(
         if rec:
             rec.repeat_last(t) if asleep else rec.record(t)
         asleep = asleep or (stop_when_asleep and sim.all_asleep())
+        if settle is not None and not asleep:
+            if sim.tracker.time_in() == NOT_IN and _still(bodies, settle):
+                still_since = t if still_since is None else still_since
+                asleep = t - still_since >= settle.duration - 1e-9
+            else:
+                still_since = None
         if sim.won() or t >= max_time:
             break
     out = Rollout(action, SOLVED if sim.won() else UNSOLVED, time=t)
@@ -276,6 +332,7 @@ class Puzzle:
         record: bool = True,
         spec: PuzzleSpec | None = None,
         on_build: Callable[[Simulation], None] | None = None,
+        settle: SettleRule | None = None,
     ) -> Rollout:
         r"""Simulate an action (``None``: no tool at all).
 
@@ -285,6 +342,8 @@ class Puzzle:
             spec: run this variant of the puzzle's spec instead (used by the noisy simulator).
             on_build: called with the new simulation before the tool is placed (e.g. to
                 install collision noise).
+            settle: stop the physics early once every body is still (see
+                :class:`SettleRule`); ``None`` runs to the win, sleep or the time limit.
 
         Returns:
             The rollout. An illegal action has status ``"illegal"`` and was not simulated.
@@ -298,7 +357,7 @@ class Puzzle:
                 return Rollout(a, ILLEGAL)
             if not sim.place_tool((spec or self.spec).tools[a.tool], a.x, a.y):
                 return Rollout(a, ILLEGAL)
-        return simulate(sim, self.max_time, a, record)
+        return simulate(sim, self.max_time, a, record, settle=settle)
 
     @cached_property
     def baseline(self) -> Rollout:

@@ -69,12 +69,13 @@ from linear_operator.utils.warnings import NumericalWarning
 from torch import Tensor
 
 from pik_kernel.action_space import ActionSpace, VTActionSpace
-from pik_kernel.agents.base import Attempt, Episode, Stopwatch, mental_noise
+from pik_kernel.agents.base import Attempt, Episode, Stopwatch, mental_noise, settle_rule
 from pik_kernel.effects import EffectParams, SimulatorEffects
 from pik_kernel.kernels import PhysicsInformedKernel
 from pik_kernel.priors import ObjectPrior
 from puzzles import Action, Puzzle
 from puzzles.noise import MentalSimulator, NoiseParams
+from puzzles.rollout import SettleRule
 from puzzles.score import mental_score, score
 
 __all__ = ["BOAgent", "CausalPIKAgent", "CausalPIKConfig", "NumericalTrouble", "RBFBOAgent",
@@ -186,6 +187,11 @@ class CausalPIKConfig:
         kernel_variant: ``"psd"`` or ``"paper"`` (see :class:`PhysicsInformedKernel`).
         noise: Noise of the mental simulator: SSUP's with the position noise halved
             (:func:`~pik_kernel.agents.base.mental_noise`); the paper's loop keeps SSUP's.
+        settle: Stop a mental rollout's physics once every body has been still for a while
+            (:class:`~puzzles.rollout.SettleRule`; ``None``: run to the time limit, as the
+            paper's loop does). Collision noise keeps resting contacts from ever sleeping, so
+            without it most imagined failures run the full 20 s; the rule made mental
+            rollouts 1.4x faster and changed 1 outcome of 360 (``benchmarks/settle_rule.py``).
         counterfactual: Imagine only worlds where doing nothing fails, as it does in the real
             one, and score each mental rollout against the no-action rollout of its own noisy
             world (:func:`puzzles.score.imagined_score`; ``condition_on_baseline`` of
@@ -230,13 +236,14 @@ class CausalPIKConfig:
     confirm_top: int = 0
     confirm_samples: int = 2
     mental_rounds: int = 1
-    first_mental_rounds: int | tuple[int, ...] | None = 10
+    first_mental_rounds: int | tuple[int, ...] | None = 20
     learn_from_mental: bool = True
     act_threshold: float = 0.99
     choose_by: Literal["mental", "posterior"] = "mental"
     beta: float = 2.0
     kernel_variant: Literal["psd", "paper"] = "psd"
     noise: NoiseParams = field(default_factory=mental_noise)
+    settle: SettleRule | None = field(default_factory=SettleRule)
     counterfactual: bool = False
     scene_pool: int | None = None
     effect_noise: NoiseParams | None = field(default_factory=_scene_noise_only)
@@ -259,7 +266,7 @@ class CausalPIKConfig:
         """
         base = dict(num_candidates=500, prior_candidates=0, candidate_snap=0.0,
                     prior=ObjectPrior(), noise=NoiseParams(), learn_from_mental=False,
-                    first_mental_rounds=None, act_threshold=math.inf)
+                    first_mental_rounds=None, act_threshold=math.inf, settle=None)
         return cls(**{**base, **overrides})
 
     def _first_rounds(self) -> tuple:
@@ -292,6 +299,7 @@ class CausalPIKConfig:
                    for r in self._first_rounds()):
             raise ValueError(f"CausalPIKConfig.first_mental_rounds must be None, an integer "
                              f">= 1 or a sequence of them, got {self.first_mental_rounds!r}")
+        self.settle = settle_rule(self.settle, "CausalPIKConfig.settle")
         if self.choose_by not in ("mental", "posterior"):
             raise ValueError(f"CausalPIKConfig.choose_by must be 'mental' or 'posterior', "
                              f"got {self.choose_by!r}")
@@ -589,7 +597,7 @@ class BOAgent:
         if self.uses_effects:
             effects = SimulatorEffects(puzzle, space, c.effect_params, noise=c.effect_noise,
                                        seed=seed, n_jobs=c.effect_jobs)
-        mental = MentalSimulator(puzzle, c.noise, seed=seed,
+        mental = MentalSimulator(puzzle, c.noise, seed=seed, settle=c.settle,
                                  condition_on_baseline=c.counterfactual)
         state = _State(puzzle, space, mental, effects, torch.zeros(0, space.dim,
                        dtype=space.dtype), torch.zeros(0, 1, dtype=space.dtype), [], [])

@@ -44,13 +44,14 @@ from dataclasses import dataclass, field, fields
 
 import numpy as np
 
-from pik_kernel.agents.base import Attempt, Episode, Stopwatch, mental_noise
+from pik_kernel.agents.base import Attempt, Episode, Stopwatch, mental_noise, settle_rule
 from pik_kernel.agents.random_agent import check_max_attempts, check_seed
 from pik_kernel.priors import MODES as PRIOR_MODES
 from pik_kernel.priors import ObjectPrior
 from puzzles import Action, Puzzle
 from puzzles.noise import MentalSimulator, NoiseParams
 from puzzles.placement import snap_vertical
+from puzzles.rollout import SettleRule
 from puzzles.score import mental_score, score
 
 __all__ = ["GaussianMixturePolicy", "RunningStats", "SSUPAgent", "SSUPConfig"]
@@ -110,8 +111,8 @@ class SSUPConfig:
             which is ~0.2-2 s per decision here.
         first_max_sims: ``max_sims_per_attempt`` for the first attempt only (``None``: the
             same). The first attempt weighs most in AUCCESS, and Causal-PIK may imagine up to
-            159 rollouts before it (9 prior estimates and 10 rounds of 5 candidates x 3); 124
-            gives SSUP the same cap (36 initial rollouts + 124) for a comparison at equal
+            309 rollouts before it (9 prior estimates and 20 rounds of 5 candidates x 3); 273
+            gives SSUP the same cap (36 initial rollouts + 273) for a comparison at equal
             thinking budgets. SSUP still acts as soon as an estimate passes
             ``action_threshold``.
         first_action_threshold: ``action_threshold`` for the first attempt only (``None``: the
@@ -150,6 +151,9 @@ class SSUPConfig:
             reference code's with the position noise halved, as for Causal-PIK
             (:func:`~pik_kernel.agents.base.mental_noise`; 45.2 against 41.6 with 5 px, both
             without ``first_max_sims``).
+        settle: when a rollout may stop early because its bodies are still (as
+            :attr:`~pik_kernel.agents.causal_pik.CausalPIKConfig.settle`); ``None`` runs every
+            rollout to the time limit.
         counterfactual: imagine only worlds where doing nothing fails, and score rollouts
             against their own world's no-action rollout (as
             :attr:`~pik_kernel.agents.causal_pik.CausalPIKConfig.counterfactual`).
@@ -169,7 +173,7 @@ class SSUPConfig:
     n_sims: int = 4
     action_threshold: float = 0.6
     max_sims_per_attempt: int = 20
-    first_max_sims: int | None = 124
+    first_max_sims: int | None = 273
     first_action_threshold: float | None = None
     epsilon: float = 0.3
     learning_rate: float = 0.25
@@ -183,6 +187,7 @@ class SSUPConfig:
     prior_sigma: float = 25.0
     snap: float = 0.0
     noise: NoiseParams = field(default_factory=mental_noise)
+    settle: SettleRule | None = field(default_factory=SettleRule)
     counterfactual: bool = False
     scene_pool: int = 12
     retry_radius: float = 10.0
@@ -229,6 +234,7 @@ class SSUPConfig:
             raise _bad("prior_mode", f"one of {PRIOR_MODES}", self.prior_mode)
         if not isinstance(self.noise, NoiseParams):
             raise _bad("noise", "a NoiseParams", self.noise)
+        object.__setattr__(self, "settle", settle_rule(self.settle, "SSUPConfig.settle"))
         for f in fields(self):  # store plain Python numbers
             v = getattr(self, f.name)
             if isinstance(v, np.integer):
@@ -405,7 +411,8 @@ class _Run:
         self.rng = np.random.default_rng(agent_ss)
         self.sim = MentalSimulator(puzzle, self.cfg.noise,
                                    seed=int(sim_ss.generate_state(1, np.uint64)[0] >> 1),
-                                   condition_on_baseline=self.cfg.counterfactual)
+                                   condition_on_baseline=self.cfg.counterfactual,
+                                   settle=self.cfg.settle)
         self.stats = RunningStats()
         self.failed: list[Action] = []
         self.n_rollouts = 0
