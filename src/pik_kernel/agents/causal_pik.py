@@ -129,11 +129,12 @@ class CausalPIKConfig:
       each object's width (``ObjectPrior(mode="extent")``), as the reference SSUP runs do;
     * every mental estimate joins the GP's data (``learn_from_mental``), as the 9 initial
       mental estimates do in the paper, instead of only real outcomes;
-    * the first attempt, which weighs most in AUCCESS, thinks for up to 10 rounds of "fit,
+    * the first attempt, which weighs most in AUCCESS, thinks for up to 20 rounds of "fit,
       rank, simulate the 5 best" (``first_mental_rounds``), stopping as soon as a candidate
       solved in all its simulations (``act_threshold = 0.99``); later attempts take one.
-      Over 25 runs per level: 48.3 with one round, 58.2 with up to 4 and 65.2 with up to 10
-      (64.2 over 50 runs; docs/results.md).
+      Over 25 runs per level: 48.3 with one round, 58.2 with up to 4 and 65.2 with up to 10;
+      over 50 runs per level 64.2 with up to 10 and 70.1 with up to 20 (docs/results.md);
+    * mental rollouts stop once every body is still (``settle``), 1.39x faster.
 
     Attributes:
         num_prior: Initial actions drawn from the object prior (scored mentally, not attempts).
