@@ -41,6 +41,7 @@ done
 .venv/bin/python benchmarks/mental_fidelity.py
 .venv/bin/python benchmarks/collision_noise_cost.py
 .venv/bin/python benchmarks/settle_rule.py
+.venv/bin/python benchmarks/first_decision_budget.py results/vt-causal-pik-first10.jsonl results/vt-causal-pik.jsonl
 .venv/bin/python benchmarks/published_first_attempts.py
 .venv/bin/python benchmarks/posterior_figure.py
 mkdir -p docs/results && for f in results/vt-*.jsonl; do gzip -c "$f" > "docs/results/$(basename "$f").gz"; done

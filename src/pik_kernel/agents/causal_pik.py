@@ -192,7 +192,7 @@ class CausalPIKConfig:
             (:class:`~puzzles.rollout.SettleRule`; ``None``: run to the time limit, as the
             paper's loop does). Collision noise keeps resting contacts from ever sleeping, so
             without it most imagined failures run the full 20 s; the rule made mental
-            rollouts 1.4x faster and changed 1 outcome of 360 (``benchmarks/settle_rule.py``).
+            rollouts 1.39x faster and changed 1 outcome of 960 (``benchmarks/settle_rule.py``).
         counterfactual: Imagine only worlds where doing nothing fails, as it does in the real
             one, and score each mental rollout against the no-action rollout of its own noisy
             world (:func:`puzzles.score.imagined_score`; ``condition_on_baseline`` of

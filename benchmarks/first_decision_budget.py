@@ -1,0 +1,71 @@
+"""How often Causal-PIK's first decision used its whole imagination budget, and what came of it.
+
+    python benchmarks/first_decision_budget.py docs/results/vt-causal-pik-first10.jsonl.gz [...]
+
+For each archive of a Causal-PIK-style agent (``settings`` with ``num_prior``,
+``first_mental_rounds``, ...), the mental rollouts of the first decision are the episode's
+total (its ``mental rollouts: N`` note) minus those of the later attempts (``mental_rounds x
+num_top x mental_samples`` each). A first decision that reached the cap (the initial estimates
+plus every round) found no candidate that solved all its imagined worlds. Prints, per archive,
+how many runs reached the cap and how often runs with and without it solved at the first
+attempt.
+"""
+
+from __future__ import annotations
+
+import argparse
+import gzip
+import json
+import re
+from pathlib import Path
+
+_ROLLOUTS = re.compile(r"mental rollouts: (\d+)")
+
+
+def first_rounds(settings: dict) -> int:
+    first = settings["first_mental_rounds"]
+    if isinstance(first, list):
+        first = first[0] if first else None
+    return settings["mental_rounds"] if first is None else first
+
+
+def first_decision(row: dict) -> tuple[int, int]:
+    """``(mental rollouts of the first decision, its cap)`` of one archived run."""
+    s = row["settings"]
+    per_round = s["num_top"] * s["mental_samples"]
+    match = _ROLLOUTS.search(" ".join(row["notes"]))
+    total = int(match.group(1)) if match else 0
+    later = (len(row["attempts"]) - 1) * s["mental_rounds"] * per_round
+    cap = s["num_prior"] * s["prior_samples"] + first_rounds(s) * per_round
+    return total - later, cap
+
+
+def summarise(path: Path) -> str:
+    capped = uncapped = capped_solved = uncapped_solved = 0
+    with gzip.open(path, "rt") if path.suffix == ".gz" else open(path) as f:
+        for line in f:
+            row = json.loads(line)
+            used, cap = first_decision(row)
+            solved = bool(row["attempts"]) and row["attempts"][0]["solved"]
+            if used >= cap:
+                capped, capped_solved = capped + 1, capped_solved + solved
+            else:
+                uncapped, uncapped_solved = uncapped + 1, uncapped_solved + solved
+    runs = capped + uncapped
+    return (f"| {path.name} | {runs} | {capped} | {capped_solved} / {capped} | "
+            f"{uncapped_solved} / {uncapped} | {(capped_solved + uncapped_solved) / runs:.0%} |")
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("archives", nargs="+", type=Path)
+    args = ap.parse_args()
+    print("| archive | runs | first decision at the cap | those solved first | the others "
+          "solved first | solved first |")
+    print("|---|---|---|---|---|---|")
+    for path in args.archives:
+        print(summarise(path))
+
+
+if __name__ == "__main__":
+    main()
