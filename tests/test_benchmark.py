@@ -400,6 +400,10 @@ def test_cli_vt_summary(fake, tmp_path):
     res = runner.invoke(app, ["summary", str(out_a), "--runs", "2", "--markdown", str(md2)])
     assert res.exit_code == 0, res.output
     assert "| fake | 2 | 2 |" in md2.read_text()  # 2 levels, seeds 0 and 1 only
+    res = runner.invoke(app, ["summary", str(out_a), "--first-seed", "1", "--runs", "2",
+                              "--markdown", str(md2)])
+    assert res.exit_code == 0, res.output
+    assert "| fake | 2 | 1 |" in md2.read_text()  # seed 1 only
     res = runner.invoke(app, ["agents"])
     assert res.exit_code == 0 and "causal-pik" in res.output
 

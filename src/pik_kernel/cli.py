@@ -7,6 +7,7 @@ Examples::
                  [--max-attempts 10] [--seed 0]
                  [--config '{"n_samples": 5}'] [--label NAME] [--plots docs/img]
     pik-bench summary results/*.jsonl [--plots docs/img] [--markdown docs/results-table.md]
+                      [--runs 25] [--first-seed 8]
     pik-bench report results/*.jsonl --markdown docs/results-table.md [--plots docs/img]
     pik-bench agents
 
@@ -127,13 +128,15 @@ def summary(
     runs: Annotated[int | None, typer.Option(
         help="Only runs with seed < RUNS (compare files with different run counts on the "
              "same seeds).", min=1)] = None,
+    first_seed: Annotated[int, typer.Option(
+        help="Only runs with seed >= FIRST_SEED (e.g. seeds a probe did not see).", min=0)] = 0,
 ) -> None:
     r"""Print the combined summary of several results files (and write the plots)."""
     with warnings.catch_warnings():
         warnings.showwarning = _show_warning
         results = _load(files)
-        if runs is not None:
-            results = [r for r in results if int(r["seed"]) < runs]
+        results = [r for r in results if int(r["seed"]) >= first_seed
+                   and (runs is None or int(r["seed"]) < runs)]
         _report(results, max_attempts, per_level, plots, markdown)
 
 
