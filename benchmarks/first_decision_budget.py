@@ -4,8 +4,9 @@
 
 For each archive of a Causal-PIK-style agent (``settings`` with ``num_prior``,
 ``first_mental_rounds``, ...), the mental rollouts of the first decision are the episode's
-total (its ``mental rollouts: N`` note) minus those of the later attempts (``mental_rounds x
-num_top x mental_samples`` each). A first decision that reached the cap (the initial estimates
+total (its ``mental rollouts: N`` note) minus those of the later attempts (their rounds of
+``num_top x mental_samples``; exact when later attempts never stop a round early, as with the
+defaults' one round). A first decision that reached the cap (the initial estimates
 plus every round) found no candidate that solved all its imagined worlds. Prints, per archive,
 how many runs reached the cap and how often runs with and without it solved at the first
 attempt.
@@ -14,43 +15,37 @@ attempt.
 from __future__ import annotations
 
 import argparse
-import gzip
-import json
 import re
 from pathlib import Path
 
+from pik_kernel.agents.causal_pik import CausalPIKConfig
+from pik_kernel.benchmark import read_results
+
 _ROLLOUTS = re.compile(r"mental rollouts: (\d+)")
-
-
-def first_rounds(settings: dict) -> int:
-    first = settings["first_mental_rounds"]
-    if isinstance(first, list):
-        first = first[0] if first else None
-    return settings["mental_rounds"] if first is None else first
 
 
 def first_decision(row: dict) -> tuple[int, int]:
     """``(mental rollouts of the first decision, its cap)`` of one archived run."""
     s = row["settings"]
+    schedule = CausalPIKConfig(first_mental_rounds=s["first_mental_rounds"],
+                               mental_rounds=s["mental_rounds"])
     per_round = s["num_top"] * s["mental_samples"]
     match = _ROLLOUTS.search(" ".join(row["notes"]))
     total = int(match.group(1)) if match else 0
-    later = (len(row["attempts"]) - 1) * s["mental_rounds"] * per_round
-    cap = s["num_prior"] * s["prior_samples"] + first_rounds(s) * per_round
+    later = sum(schedule.rounds(k) for k in range(2, len(row["attempts"]) + 1)) * per_round
+    cap = s["num_prior"] * s["prior_samples"] + schedule.rounds(1) * per_round
     return total - later, cap
 
 
 def summarise(path: Path) -> str:
     capped = uncapped = capped_solved = uncapped_solved = 0
-    with gzip.open(path, "rt") if path.suffix == ".gz" else open(path) as f:
-        for line in f:
-            row = json.loads(line)
-            used, cap = first_decision(row)
-            solved = bool(row["attempts"]) and row["attempts"][0]["solved"]
-            if used >= cap:
-                capped, capped_solved = capped + 1, capped_solved + solved
-            else:
-                uncapped, uncapped_solved = uncapped + 1, uncapped_solved + solved
+    for row in read_results(path):
+        used, cap = first_decision(row)
+        solved = bool(row["attempts"]) and row["attempts"][0]["solved"]
+        if used >= cap:
+            capped, capped_solved = capped + 1, capped_solved + solved
+        else:
+            uncapped, uncapped_solved = uncapped + 1, uncapped_solved + solved
     runs = capped + uncapped
     return (f"| {path.name} | {runs} | {capped} | {capped_solved} / {capped} | "
             f"{uncapped_solved} / {uncapped} | {(capped_solved + uncapped_solved) / runs:.0%} |")

@@ -14,8 +14,6 @@ on both alike. The table gives milliseconds per rollout, their ratio, how many o
 from __future__ import annotations
 
 import argparse
-import gzip
-import json
 import time
 from pathlib import Path
 
@@ -23,7 +21,7 @@ import numpy as np
 
 from pik_kernel.agents.base import mental_noise
 from pik_kernel.agents.causal_pik import CausalPIKConfig
-from pik_kernel.benchmark import resolve_levels
+from pik_kernel.benchmark import read_results, resolve_levels
 from puzzles.library import load_puzzle
 from puzzles.noise import MentalSimulator
 from puzzles.rollout import SettleRule
@@ -35,12 +33,8 @@ ARCHIVE = (Path(__file__).resolve().parents[1] / "docs" / "results"
 
 def executed_actions(level: str, n: int) -> list[tuple[str, float, float]]:
     """The first ``n`` actions the archived Causal-PIK runs executed on ``level``."""
-    out = []
-    with gzip.open(ARCHIVE, "rt") as f:
-        for line in f:
-            row = json.loads(line)
-            if row["puzzle"] == level:
-                out += [(a["tool"], a["x"], a["y"]) for a in row["attempts"]]
+    out = [(a["tool"], a["x"], a["y"]) for row in read_results(ARCHIVE)
+           if row["puzzle"] == level for a in row["attempts"]]
     return out[:n]
 
 

@@ -59,6 +59,20 @@ class SettleRule:
                 raise ValueError(f"SettleRule.{name} must be a positive finite number, "
                                  f"got {value!r}")
 
+    @classmethod
+    def coerce(cls, value: Any, where: str = "settle") -> SettleRule | None:
+        """Accept a :class:`SettleRule`, ``None`` or a dict of its fields (as JSON configs
+        give); anything else raises ``ValueError`` naming ``where``."""
+        if value is None or isinstance(value, SettleRule):
+            return value
+        if isinstance(value, dict):
+            try:
+                return cls(**value)
+            except TypeError as err:
+                raise ValueError(f"{where}: {err}") from err
+        raise ValueError(f"{where} must be None or a SettleRule (or a dict of its fields), "
+                         f"got {value!r}")
+
 
 def _still(bodies: list, rule: SettleRule) -> bool:
     """Whether every Chipmunk body in ``bodies`` is below the rule's speeds."""
@@ -201,22 +215,22 @@ def simulate(
     if rec:
         rec.record(0.0)
     t = 0.0
-    asleep = False
+    frozen = False  # asleep, or settled: the bodies never move again
     bodies = [e.body._body for e in sim.dynamic_entities()] if settle else []
     still_since = None
     while True:
-        if asleep:
-            sim.time += sim.clock_step  # sleeping bodies never move again: only the clock runs
+        if frozen:
+            sim.time += sim.clock_step  # only the clock runs
         else:
             sim.step()
         t += sim.clock_step
         if rec:
-            rec.repeat_last(t) if asleep else rec.record(t)
-        asleep = asleep or (stop_when_asleep and sim.all_asleep())
-        if settle is not None and not asleep:
+            rec.repeat_last(t) if frozen else rec.record(t)
+        frozen = frozen or (stop_when_asleep and sim.all_asleep())
+        if settle is not None and not frozen:
             if sim.tracker.time_in() == NOT_IN and _still(bodies, settle):
                 still_since = t if still_since is None else still_since
-                asleep = t - still_since >= settle.duration - 1e-9
+                frozen = t - still_since >= settle.duration - 1e-9
             else:
                 still_since = None
         if sim.won() or t >= max_time:

@@ -9,11 +9,10 @@ from __future__ import annotations
 
 import time
 from dataclasses import asdict, dataclass, field, replace
-from typing import Any, Protocol, runtime_checkable
+from typing import Protocol, runtime_checkable
 
 from puzzles import Action, Puzzle
 from puzzles.noise import NoiseParams
-from puzzles.rollout import SettleRule
 
 
 @dataclass
@@ -95,20 +94,3 @@ def mental_noise() -> NoiseParams:
     benchmark levels themselves: an optimistic estimate; docs/results.md)."""
     return replace(NoiseParams(), position_static=2.5, position_moving=2.5)
 
-
-def settle_rule(value: Any, where: str) -> SettleRule | None:
-    r"""A config's ``settle`` as a :class:`~puzzles.rollout.SettleRule` (or ``None``); a dict
-    of its fields (as JSON overrides give) is converted.
-
-    Raises:
-        ValueError: anything else, naming ``where`` (e.g. ``"SSUPConfig.settle"``).
-    """
-    if value is None or isinstance(value, SettleRule):
-        return value
-    if isinstance(value, dict):
-        try:
-            return SettleRule(**value)
-        except TypeError as err:
-            raise ValueError(f"{where}: {err}") from err
-    raise ValueError(f"{where} must be None or a SettleRule (or a dict of its fields), "
-                     f"got {value!r}")

@@ -69,7 +69,7 @@ from linear_operator.utils.warnings import NumericalWarning
 from torch import Tensor
 
 from pik_kernel.action_space import ActionSpace, VTActionSpace
-from pik_kernel.agents.base import Attempt, Episode, Stopwatch, mental_noise, settle_rule
+from pik_kernel.agents.base import Attempt, Episode, Stopwatch, mental_noise
 from pik_kernel.effects import EffectParams, SimulatorEffects
 from pik_kernel.kernels import PhysicsInformedKernel
 from pik_kernel.priors import ObjectPrior
@@ -134,7 +134,7 @@ class CausalPIKConfig:
       solved in all its simulations (``act_threshold = 0.99``); later attempts take one.
       Over 25 runs per level: 48.3 with one round, 58.2 with up to 4 and 65.2 with up to 10;
       over 50 runs per level 64.2 with up to 10 and 70.1 with up to 20 (docs/results.md);
-    * mental rollouts stop once every body is still (``settle``), 1.39x faster.
+    * mental rollouts stop once every body is still (``settle``), 1.43x faster.
 
     Attributes:
         num_prior: Initial actions drawn from the object prior (scored mentally, not attempts).
@@ -192,7 +192,7 @@ class CausalPIKConfig:
             (:class:`~puzzles.rollout.SettleRule`; ``None``: run to the time limit, as the
             paper's loop does). Collision noise keeps resting contacts from ever sleeping, so
             without it most imagined failures run the full 20 s; the rule made mental
-            rollouts 1.39x faster and changed 1 outcome of 960 (``benchmarks/settle_rule.py``).
+            rollouts 1.43x faster and changed 1 outcome of 960 (``benchmarks/settle_rule.py``).
         counterfactual: Imagine only worlds where doing nothing fails, as it does in the real
             one, and score each mental rollout against the no-action rollout of its own noisy
             world (:func:`puzzles.score.imagined_score`; ``condition_on_baseline`` of
@@ -300,7 +300,7 @@ class CausalPIKConfig:
                    for r in self._first_rounds()):
             raise ValueError(f"CausalPIKConfig.first_mental_rounds must be None, an integer "
                              f">= 1 or a sequence of them, got {self.first_mental_rounds!r}")
-        self.settle = settle_rule(self.settle, "CausalPIKConfig.settle")
+        self.settle = SettleRule.coerce(self.settle, "CausalPIKConfig.settle")
         if self.choose_by not in ("mental", "posterior"):
             raise ValueError(f"CausalPIKConfig.choose_by must be 'mental' or 'posterior', "
                              f"got {self.choose_by!r}")

@@ -44,7 +44,7 @@ from dataclasses import dataclass, field, fields
 
 import numpy as np
 
-from pik_kernel.agents.base import Attempt, Episode, Stopwatch, mental_noise, settle_rule
+from pik_kernel.agents.base import Attempt, Episode, Stopwatch, mental_noise
 from pik_kernel.agents.random_agent import check_max_attempts, check_seed
 from pik_kernel.priors import MODES as PRIOR_MODES
 from pik_kernel.priors import ObjectPrior
@@ -234,7 +234,7 @@ class SSUPConfig:
             raise _bad("prior_mode", f"one of {PRIOR_MODES}", self.prior_mode)
         if not isinstance(self.noise, NoiseParams):
             raise _bad("noise", "a NoiseParams", self.noise)
-        object.__setattr__(self, "settle", settle_rule(self.settle, "SSUPConfig.settle"))
+        object.__setattr__(self, "settle", SettleRule.coerce(self.settle, "SSUPConfig.settle"))
         for f in fields(self):  # store plain Python numbers
             v = getattr(self, f.name)
             if isinstance(v, np.integer):
