@@ -17,7 +17,7 @@ import numpy as np
 
 from pik_kernel.action_space import VTActionSpace
 from pik_kernel.agents.causal_pik import CausalPIKConfig
-from puzzles.library import ORIGINAL_LEVELS, load_puzzle
+from puzzles.families.vt.library import ORIGINAL_LEVELS, load_puzzle
 
 
 def candidates(puzzle, config: CausalPIKConfig, seed: int) -> list:

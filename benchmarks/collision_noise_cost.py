@@ -20,7 +20,7 @@ import numpy as np
 import puzzles.noise as noise
 from pik_kernel.agents.base import mental_noise
 from pik_kernel.agents.causal_pik import CausalPIKConfig
-from puzzles.library import load_puzzle
+from puzzles.families.vt.library import load_puzzle
 
 _REAL_NOISE = noise.collision_noise
 _PAIRS = ((noise.COLTYPE_SOLID, noise.COLTYPE_SOLID), (noise.COLTYPE_PLACED, noise.COLTYPE_SOLID))

@@ -18,7 +18,7 @@ from pathlib import Path
 
 from joblib import Parallel, delayed
 
-from puzzles.library import load_puzzle, reference_dir
+from puzzles.families.vt.library import load_puzzle, reference_dir
 
 
 def check_rows(ref: Path, table: str, level: str, rows: list[dict]) -> list[dict]:

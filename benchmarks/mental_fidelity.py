@@ -24,7 +24,7 @@ from candidate_coverage import candidates  # beside this script: the episode's c
 from joblib import Parallel, delayed
 
 from pik_kernel.agents.causal_pik import CausalPIKConfig
-from puzzles.library import ORIGINAL_LEVELS, load_puzzle
+from puzzles.families.vt.library import ORIGINAL_LEVELS, load_puzzle
 from puzzles.noise import MentalSimulator, NoiseParams
 
 

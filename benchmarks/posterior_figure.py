@@ -29,7 +29,7 @@ from pik_kernel.posterior import (
     plot_posterior_maps,
     posterior_maps,
 )
-from puzzles.library import load_puzzle
+from puzzles.families.vt.library import load_puzzle
 
 ROOT = Path(__file__).resolve().parents[1]
 

@@ -19,7 +19,7 @@ import json
 from collections import defaultdict
 from pathlib import Path
 
-from puzzles.library import ORIGINAL_LEVELS, load_puzzle, reference_dir
+from puzzles.families.vt.library import ORIGINAL_LEVELS, load_puzzle, reference_dir
 
 SSUP_CSV = "virtual-tools-backbone/virtualtools/trials_data/original_levels/models/ssup_full.csv"
 

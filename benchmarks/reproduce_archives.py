@@ -33,7 +33,7 @@ def attempt_key(attempt: dict) -> tuple:
 
 def replay(record: dict) -> tuple[str, str, int, list[str]]:
     r"""Run one archived record again; the differences found (empty: identical)."""
-    from puzzles.library import load_puzzle
+    from puzzles.families.vt.library import load_puzzle
 
     agent = make_agent(record["agent_key"], record.get("config") or None)
     episode = agent.solve(load_puzzle(record["puzzle"]), record["max_attempts"], record["seed"])

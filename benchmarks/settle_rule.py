@@ -22,7 +22,7 @@ import numpy as np
 from pik_kernel.agents.base import mental_noise
 from pik_kernel.agents.causal_pik import CausalPIKConfig
 from pik_kernel.benchmark import read_results, resolve_levels
-from puzzles.library import load_puzzle
+from puzzles.families.vt.library import load_puzzle
 from puzzles.noise import MentalSimulator
 from puzzles.rollout import SettleRule
 from puzzles.score import score

@@ -24,7 +24,7 @@ from collections import defaultdict
 
 import numpy as np
 
-from puzzles.library import ORIGINAL_LEVELS, load_puzzle, reference_dir
+from puzzles.families.vt.library import ORIGINAL_LEVELS, load_puzzle, reference_dir
 from puzzles.rollout import simulate
 
 

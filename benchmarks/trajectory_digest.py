@@ -11,7 +11,7 @@ import hashlib
 import numpy as np
 import pymunk
 
-from puzzles.library import ORIGINAL_LEVELS, load_puzzle
+from puzzles.families.vt.library import ORIGINAL_LEVELS, load_puzzle
 
 
 def main() -> None:

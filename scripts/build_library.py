@@ -1,4 +1,4 @@
-"""Rebuild the puzzle library in src/puzzles/library/ from the reference level files.
+"""Rebuild the puzzle library in src/puzzles/families/vt/levels/ from the reference level files.
 
     python scripts/build_library.py [--reference ../shared/reference]
 
@@ -12,11 +12,11 @@ import argparse
 from pathlib import Path
 
 from puzzles import load_vt_level, save_spec
-from puzzles.library import LIBRARY, ORIGINAL_LEVELS, reference_dir
+from puzzles.families.vt.library import LIBRARY, ORIGINAL_LEVELS, reference_dir
 
 
 def build_originals(ref: Path) -> None:
-    out = LIBRARY / "vt" / "original"
+    out = LIBRARY / "original"
     out.mkdir(parents=True, exist_ok=True)
     levels = ref / "virtual-tools-backbone" / "virtualtools" / "trials" / "Original"
     for name in ORIGINAL_LEVELS:
@@ -35,10 +35,10 @@ def main() -> None:
         raise SystemExit("reference data not found: pass --reference")
     build_originals(ref)
     try:
-        from puzzles.variations import build_reference_variations
+        from puzzles.families.vt.variations import build_reference_variations
     except ImportError:
         return
-    build_reference_variations(ref, LIBRARY / "vt" / "variations")
+    build_reference_variations(ref, LIBRARY / "variations")
 
 
 if __name__ == "__main__":

@@ -9,7 +9,7 @@ from pathlib import Path
 
 from PIL import Image, ImageDraw
 
-from puzzles.library import ORIGINAL_LEVELS, load_puzzle
+from puzzles.families.vt.library import ORIGINAL_LEVELS, load_puzzle
 from puzzles.render import draw_scene, render_puzzle, render_rollout
 
 OUT = Path(__file__).resolve().parents[1] / "docs" / "img"

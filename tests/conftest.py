@@ -1,6 +1,6 @@
 import pytest
 
-from puzzles.library import reference_dir
+from puzzles.families.vt.library import reference_dir
 
 
 @pytest.fixture(scope="session")

@@ -18,9 +18,9 @@ from pik_kernel.agents.ssup import (
     _Run,
 )
 from pik_kernel.auccess import auccess
-from pik_kernel.priors import ObjectPrior, uniform_legal
 from puzzles import Action
-from puzzles.library import load_puzzle
+from puzzles.families.vt.library import load_puzzle
+from puzzles.families.vt.priors import ObjectPrior, uniform_legal
 from puzzles.noise import NoiseParams
 
 SEEDS = (0, 1, 2)

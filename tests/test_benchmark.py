@@ -38,7 +38,7 @@ from pik_kernel.benchmark import (
 )
 from pik_kernel.cli import app
 from pik_kernel.plots import write_plots
-from puzzles.library import ORIGINAL_LEVELS
+from puzzles.families.vt.library import ORIGINAL_LEVELS
 
 runner = CliRunner()
 LOG11 = math.log(11)

@@ -19,7 +19,7 @@ from pik_kernel.effects import (
 from pik_kernel.effects_protocol import EffectModel
 from pik_kernel.kernels import PhysicsInformedKernel
 from puzzles import Action, Rollout
-from puzzles.library import load_puzzle
+from puzzles.families.vt.library import load_puzzle
 from puzzles.rollout import SettleRule
 
 ON_BALL = Action("obj1", 90.0, 260.0)  # falls on Basic's ball from the upper left

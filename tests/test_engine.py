@@ -10,7 +10,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from puzzles import ActionError, Puzzle, load_vt_level
-from puzzles.library import load_puzzle
+from puzzles.families.vt.library import load_puzzle
 from puzzles.rollout import simulate
 
 SUCCESS_TIME_TOLERANCE = 0.3 + 1e-9

@@ -11,7 +11,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from puzzles import geometry
-from puzzles.library import load_puzzle, load_puzzle_spec
+from puzzles.families.vt.library import load_puzzle, load_puzzle_spec
 from puzzles.noise import (
     REDRAW,
     WALL_NAMES,

@@ -8,10 +8,10 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from pik_kernel.action_space import VTActionSpace
-from pik_kernel.priors import ObjectPrior
 from puzzles import Action
-from puzzles.library import load_puzzle
-from puzzles.placement import snap_vertical
+from puzzles.families.vt.library import load_puzzle
+from puzzles.families.vt.placement import snap_vertical
+from puzzles.families.vt.priors import ObjectPrior
 
 
 @pytest.fixture(scope="module")

@@ -17,7 +17,7 @@ from pik_kernel.posterior import (
     posterior_maps,
 )
 from puzzles import Action
-from puzzles.library import load_puzzle
+from puzzles.families.vt.library import load_puzzle
 
 GRID = (20, 8)  # nx, ny: not square, so that a transposed map would fail the shape test
 

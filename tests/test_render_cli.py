@@ -11,7 +11,8 @@ from PIL import Image
 from typer.testing import CliRunner
 
 from puzzles.cli import app
-from puzzles.library import load_puzzle
+from puzzles.families.vt.format import write_vt_level
+from puzzles.families.vt.library import load_puzzle
 from puzzles.render import (
     draw_scene,
     draw_tools,
@@ -21,7 +22,6 @@ from puzzles.render import (
     to_rgba,
 )
 from puzzles.spec import save_spec
-from puzzles.vt_format import write_vt_level
 
 runner = CliRunner()
 SOLVING = ("obj1", 90.0, 400.0)  # Basic: solved at 7.1 s
@@ -142,7 +142,7 @@ def test_cli_list():
 
 
 def load_names():
-    from puzzles.library import list_puzzles
+    from puzzles.families.vt.library import list_puzzles
 
     return list_puzzles("original")
 

@@ -6,7 +6,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from puzzles import PuzzleFormatError, load_spec, parse_spec
-from puzzles.library import ORIGINAL_LEVELS, load_puzzle_spec
+from puzzles.families.vt.library import ORIGINAL_LEVELS, load_puzzle_spec
 
 
 def basic_dict():

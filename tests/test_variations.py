@@ -12,9 +12,8 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from puzzles import Puzzle, load_vt_level
-from puzzles.library import list_puzzles, load_puzzle_spec, variations_of
-from puzzles.spec import PuzzleFormatError
-from puzzles.variations import (
+from puzzles.families.vt.library import list_puzzles, load_puzzle_spec, variations_of
+from puzzles.families.vt.variations import (
     TemplateError,
     build_reference_variations,
     build_variation,
@@ -28,6 +27,7 @@ from puzzles.variations import (
     scene_rejection,
     variation_name,
 )
+from puzzles.spec import PuzzleFormatError
 
 BASIC_TEMPLATE = {  # Basic_20240419-224009
     "Table": {"prev": [0.0, 300.0, 0.0, 200.0], "new": [86, 209, 0, 426]},
@@ -160,7 +160,7 @@ def test_ball_takes_new_box():
 
 def test_compound_readback_matches_engine():
     """The compound polygons the builder maps are the engine's shapes, in file order."""
-    from puzzles.variations import _Scene
+    from puzzles.families.vt.variations import _Scene
     from puzzles.world import Simulation
 
     base = load_puzzle_spec("Catapult")

@@ -3,8 +3,8 @@ import json
 import pytest
 
 from puzzles import Puzzle, PuzzleFormatError, from_vt_dict, load_vt_level, to_vt_dict
-from puzzles.library import ORIGINAL_LEVELS, load_puzzle_spec
-from puzzles.vt_format import write_vt_level
+from puzzles.families.vt.format import write_vt_level
+from puzzles.families.vt.library import ORIGINAL_LEVELS, load_puzzle_spec
 
 
 @pytest.mark.parametrize("name", ORIGINAL_LEVELS)

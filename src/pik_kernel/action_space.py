@@ -23,7 +23,7 @@ from torch import Tensor
 from torch.quasirandom import SobolEngine
 
 from puzzles import Action, Puzzle
-from puzzles.placement import snap_vertical
+from puzzles.families.vt.placement import snap_vertical
 
 __all__ = ["ActionSpace", "VTActionSpace"]
 
@@ -188,7 +188,7 @@ class VTActionSpace(ActionSpace):
 
     def snap(self, actions: Sequence[Any], max_shift: float) -> list[Action | None]:
         r"""Illegal placements move vertically onto the nearest surface
-        (:func:`puzzles.placement.snap_vertical`, ``max_shift`` in px; 0 drops them)."""
+        (:func:`puzzles.families.vt.placement.snap_vertical`, ``max_shift`` in px; 0 drops them)."""
         return snap_vertical(self.puzzle, actions, max_shift=max_shift)
 
     def _sobol_to_actions(self, U: Tensor) -> list[Action]:

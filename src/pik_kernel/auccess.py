@@ -193,7 +193,7 @@ def backbone_first_solves(trials_data: str | Path, source: str,
     Returns:
         Level name -> list of attempts to solve (``None`` = unsolved), in file order.
     """
-    from puzzles.library import ORIGINAL_LEVELS
+    from puzzles.families.vt.library import ORIGINAL_LEVELS
 
     if source not in _BACKBONE_FILES:
         raise ValueError(f"unknown source {source!r}; sources are {sorted(_BACKBONE_FILES)}")

@@ -222,7 +222,7 @@ def resolve_levels(levels: str | Sequence[str] | None) -> list[str]:
     Raises:
         BenchmarkError: an unknown level name, or no levels.
     """
-    from puzzles.library import ORIGINAL_LEVELS, load_puzzle_spec
+    from puzzles.families.vt.library import ORIGINAL_LEVELS, load_puzzle_spec
 
     if levels is None:
         return list(ORIGINAL_LEVELS)
@@ -400,7 +400,7 @@ def run_one(task: RunTask) -> dict:
     dataclass config, if it has one), ``wall_time`` (seconds in ``solve``),
     ``finished_at``, ``host`` and ``format``.
     """
-    from puzzles.library import load_puzzle
+    from puzzles.families.vt.library import load_puzzle
 
     try:
         puzzle = load_puzzle(task.puzzle)
@@ -865,7 +865,7 @@ def summarise(results: Iterable[Mapping[str, Any]], max_attempts: int = VT_MAX_A
     Raises:
         ValueError: no records.
     """
-    from puzzles.library import ORIGINAL_LEVELS
+    from puzzles.families.vt.library import ORIGINAL_LEVELS
 
     recs = _dedupe(results)
     if not recs:

@@ -24,7 +24,7 @@ Cells whose centre is an illegal placement (overlapping an object or outside the
 with :meth:`puzzles.rollout.Puzzle.legal_mask`) are ``NaN``.
 
 Example:
-    >>> from puzzles.library import load_puzzle
+    >>> from puzzles.families.vt.library import load_puzzle
     >>> puzzle = load_puzzle("Basic")
     >>> obs = default_observations(puzzle)           # [(Action, score), (Action, score)]
     >>> maps = posterior_maps(puzzle, obs, kernel="pik", grid=20)

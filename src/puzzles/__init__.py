@@ -1,8 +1,8 @@
 """Virtual Tools puzzles on a pymunk engine faithful to the reference implementation."""
 
+from puzzles.families.vt.format import from_vt_dict, load_vt_level, to_vt_dict, write_vt_level
 from puzzles.rollout import ILLEGAL, SOLVED, UNSOLVED, Action, ActionError, Puzzle, Rollout
 from puzzles.spec import PuzzleFormatError, PuzzleSpec, load_spec, parse_spec, save_spec
-from puzzles.vt_format import from_vt_dict, load_vt_level, to_vt_dict, write_vt_level
 
 __all__ = [
     "ILLEGAL",

@@ -44,7 +44,7 @@ def load_any(name_or_path: str) -> PuzzleSpec:
     Raises:
         CliError: no such puzzle or file, or the file is not a valid puzzle.
     """
-    from puzzles.library import load_puzzle_spec
+    from puzzles.families.vt.library import load_puzzle_spec
 
     path = Path(name_or_path)
     if path.suffix.lower() == ".json" or path.is_file():
@@ -52,7 +52,7 @@ def load_any(name_or_path: str) -> PuzzleSpec:
             data = read_json(path)
             world = data.get("world") if isinstance(data, dict) else None
             if isinstance(world, dict) and isinstance(world.get("objects"), dict):
-                from puzzles.vt_format import from_vt_dict
+                from puzzles.families.vt.format import from_vt_dict
 
                 return from_vt_dict(data, path.stem, source=str(path))
             return parse_spec(data, source=str(path))
@@ -81,7 +81,7 @@ def list_cmd(
     plain: Annotated[bool, typer.Option("--plain", help="Names only, one per line.")] = False,
 ) -> None:
     """List the puzzles of a set with their dynamic objects, goal and tools."""
-    from puzzles.library import list_puzzles, load_puzzle_spec
+    from puzzles.families.vt.library import list_puzzles, load_puzzle_spec
 
     try:
         names = list_puzzles(set_name)

@@ -4,9 +4,10 @@ whose kernel compares actions by their causal effects, and the RBF-kernel ablati
 Both agents share one loop (the paper's Algorithm 1); only the GP differs.
 
 1. **Prior.** ``num_prior`` actions are drawn from SSUP's object-based prior
-   (:class:`~pik_kernel.priors.ObjectPrior`) and scored (:func:`puzzles.score.score`) in the
-   noisy mental simulator (:class:`puzzles.noise.MentalSimulator`, ``prior_samples`` noisy
-   rollouts each, mean score). They are not attempts; they are the GP's first training data.
+   (:class:`~puzzles.families.vt.priors.ObjectPrior`) and scored
+   (:func:`puzzles.score.score`) in the noisy mental simulator
+   (:class:`puzzles.noise.MentalSimulator`, ``prior_samples`` noisy rollouts each, mean
+   score). They are not attempts; they are the GP's first training data.
 2. **Candidates.** ``num_candidates`` actions are drawn from a scrambled Sobol sequence, and
    ``prior_candidates`` from the object prior; illegal ones are snapped onto the nearest
    surface or dropped (:meth:`~pik_kernel.action_space.VTActionSpace.sobol_candidates`). By
@@ -72,8 +73,8 @@ from pik_kernel.action_space import ActionSpace, VTActionSpace
 from pik_kernel.agents.base import Attempt, Episode, Stopwatch, mental_noise
 from pik_kernel.effects import EffectParams, SimulatorEffects
 from pik_kernel.kernels import PhysicsInformedKernel
-from pik_kernel.priors import ObjectPrior
 from puzzles import Action, Puzzle
+from puzzles.families.vt.priors import ObjectPrior
 from puzzles.noise import MentalSimulator, NoiseParams
 from puzzles.rollout import SettleRule
 from puzzles.score import mental_score, score
@@ -704,7 +705,7 @@ def main(argv: list[str] | None = None) -> None:
     """
     import argparse
 
-    from puzzles.library import load_puzzle
+    from puzzles.families.vt.library import load_puzzle
 
     parser = argparse.ArgumentParser(description="Causal-PIK and RBF-BO on a few levels.")
     parser.add_argument("levels", nargs="+")

@@ -10,8 +10,8 @@ from __future__ import annotations
 import numpy as np
 
 from pik_kernel.agents.base import Attempt, Episode, Stopwatch
-from pik_kernel.priors import uniform_legal
 from puzzles import Puzzle
+from puzzles.families.vt.priors import uniform_legal
 from puzzles.score import score
 
 

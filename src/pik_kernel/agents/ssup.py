@@ -4,9 +4,10 @@ Our own implementation of the model of *Rapid trial-and-error learning with simu
 supports flexible tool use and physical reasoning* (PNAS 117(47):29302, 2020):
 
 * **Sample.** Candidate actions come from an object-based prior
-  (:class:`~pik_kernel.priors.ObjectPrior`, by default its ``"band"`` shape: Gaussian in ``x``
-  around a dynamic object, uniform in ``y``) with probability ``epsilon``, and otherwise from a
-  learned policy :class:`GaussianMixturePolicy`: a softmax over the tools and, per tool, a 2-d
+  (:class:`~puzzles.families.vt.priors.ObjectPrior`, by default its ``"band"`` shape:
+  Gaussian in ``x`` around a dynamic object, uniform in ``y``) with probability ``epsilon``, and
+  otherwise from a learned policy :class:`GaussianMixturePolicy`: a softmax over the tools
+  and, per tool, a 2-d
   Gaussian over the placement point with learnable mean and (diagonal) standard deviation.
 * **Simulate.** Each candidate is rolled out ``n_sims`` times in a noisy mental simulator
   (:class:`~puzzles.noise.MentalSimulator`, SSUP's noise model) and its reward is the mean
@@ -46,11 +47,11 @@ import numpy as np
 
 from pik_kernel.agents.base import Attempt, Episode, Stopwatch, mental_noise
 from pik_kernel.agents.random_agent import check_max_attempts, check_seed
-from pik_kernel.priors import MODES as PRIOR_MODES
-from pik_kernel.priors import ObjectPrior
 from puzzles import Action, Puzzle
+from puzzles.families.vt.placement import snap_vertical
+from puzzles.families.vt.priors import MODES as PRIOR_MODES
+from puzzles.families.vt.priors import ObjectPrior
 from puzzles.noise import MentalSimulator, NoiseParams
-from puzzles.placement import snap_vertical
 from puzzles.rollout import SettleRule
 from puzzles.score import mental_score, score
 
@@ -138,15 +139,17 @@ class SSUPConfig:
         min_std: smallest standard deviation (px) of a policy Gaussian. 5 px: about the
             resolution at which a placement matters in a 600 px world.
         max_std: largest standard deviation (px). 150 px, a quarter of the world.
-        prior_mode: shape of :class:`~pik_kernel.priors.ObjectPrior`: ``"band"`` (Gaussian in
-            ``x`` around a dynamic object, uniform in ``y``), the shape implied by the reference
-            SSUP runs (see :mod:`pik_kernel.priors`), or ``"gaussian"`` (isotropic).
+        prior_mode: shape of :class:`~puzzles.families.vt.priors.ObjectPrior`: ``"band"``
+            (Gaussian in ``x`` around a dynamic object, uniform in ``y``), the shape implied by the
+            reference SSUP runs (see :mod:`puzzles.families.vt.priors`), or ``"gaussian"``
+            (isotropic).
         prior_sigma: standard deviation (px) of the prior's Gaussian. 25 px for the band: about
             an object's half-width (the reference runs on Basic keep ``x`` within ~35 px of the
             ball); prior samples solve about as often with 10-25 px and less often with more.
         snap: an illegal draw (from the prior or the policy) is moved vertically onto the
-            nearest surface within this many px (:func:`puzzles.placement.snap_vertical`)
-            instead of being redrawn; 0 redraws.
+            nearest surface within this many px
+            (:func:`~puzzles.families.vt.placement.snap_vertical`) instead of being
+            redrawn; 0 redraws.
         noise: the mental simulator's noise (:class:`~puzzles.noise.NoiseParams`): the
             reference code's with the position noise halved, as for Causal-PIK
             (:func:`~pik_kernel.agents.base.mental_noise`; 45.2 against 41.6 with 5 px, both

@@ -1,0 +1,245 @@
+r"""The object-based action prior of SSUP (Allen et al., 2020), shared by SSUP and Causal-PIK.
+
+SSUP's prior encodes that useful placements are near the objects that can move: a sample picks
+a tool uniformly, picks one of the puzzle's dynamic objects uniformly, and draws the placement
+point around that object's initial centre, in one of two shapes (``mode``):
+
+* ``"gaussian"`` (the default): an isotropic Gaussian (sd ``sigma``) around the centre;
+* ``"band"``: a vertical band over and under the object: ``x`` from a Gaussian (sd ``sigma``)
+  around the centre's ``x`` and ``y`` uniform over the world's height.
+* ``"extent"``: the same band, as wide as the object: ``x`` uniform over the object's initial
+  horizontal extent widened by half the tool's width on each side (every ``x`` where the tool
+  would overlap the object's span), plus Gaussian jitter (sd ``sigma``), and ``y`` uniform over
+  the world's height. A long object (a bridge span, a see-saw, a table top) is then covered
+  along its whole length, not only near its centre: in the reference SSUP runs the Bridge
+  placements lie at ``x`` 166-285 under a span covering 122-299 (centre 210), and the SeeSaw
+  ones at 237-346 under a plank covering 220-420; a Gaussian around the centre rarely reaches
+  the ends. This is the shape the
+  reference SSUP runs imply: in ``ssup_full.csv`` (Allen et al.'s model runs, Basic level, 440
+  placements) ``x`` stays within 66-102 px (5-95 %) of a ball at ``x = 100`` while ``y`` spreads
+  over 255-536 px above the ball at ``y = 215``, which an isotropic Gaussian of any one spread
+  cannot produce. Over the 20 original levels a band prior (sd 10-25 px) solves 11 % of its
+  legal samples against 7 % for the isotropic 50 px Gaussian and 6 % for uniform placements.
+
+A draw outside the world or whose placement is illegal is redrawn (rejection sampling), up to
+``max_tries`` draws; after that the point is drawn uniformly over the world until a legal one
+is found (some levels, e.g. Shafts, keep their dynamic objects where no tool fits).
+
+Draws are checked in batches with the fast :meth:`~puzzles.rollout.Puzzle.legal_mask` and the
+first legal draw is confirmed with the exact :meth:`~puzzles.rollout.Puzzle.is_legal`, so the
+returned action is exactly legal and is distributed as the first legal draw of the sequential
+procedure.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from puzzles import Action, Puzzle
+from puzzles.families.vt.placement import snap_vertical
+
+MODES = ("gaussian", "band", "extent")
+"""The shapes of :class:`ObjectPrior` around an object."""
+
+_FIRST_BATCH, _MAX_BATCH = 4, 64  # draws checked at once: doubling from 4 up to 64
+
+
+def _first_legal(puzzle: Puzzle, tools: list[str], xy: np.ndarray,
+                 snap: float = 0.0) -> Action | None:
+    """The first legal ``Action(tools[i], *xy[i])`` (fast mask, exact confirmation), or None.
+
+    With ``snap > 0`` an illegal draw is first moved onto the nearest surface within ``snap``
+    px (:func:`~puzzles.families.vt.placement.snap_vertical`)."""
+    w, h = puzzle.width, puzzle.height
+    inside = (xy[:, 0] > 0) & (xy[:, 0] < w) & (xy[:, 1] > 0) & (xy[:, 1] < h)
+    actions = [Action(t, float(x), float(y)) for t, (x, y) in zip(tools, xy, strict=True)]
+    candidates: list[Action | None] = [None] * len(actions)
+    idx = np.flatnonzero(inside)
+    if idx.size:
+        kept = snap_vertical(puzzle, [actions[i] for i in idx], max_shift=snap)
+        for i, a in zip(idx, kept, strict=True):
+            candidates[i] = a
+    for a in candidates:
+        if a is not None and puzzle.is_legal(a):
+            return a
+    return None
+
+
+def _half_width(puzzle: Puzzle, tool: str) -> float:
+    """Half the horizontal size of a tool (px, from its polygons' vertices)."""
+    xs = [x for part in puzzle.spec.tools[tool] for x, _ in part]
+    return (max(xs) - min(xs)) / 2
+
+
+@dataclass(frozen=True)
+class ObjectPrior:
+    r"""Object-based prior over Virtual Tools actions (SSUP's "Sample" step).
+
+    Args:
+        sigma: standard deviation (px) of the Gaussian around the chosen object's centre (in
+            ``x`` only for ``mode="band"``). 50 px is about the size of a Virtual Tools object
+            or tool (the world is 600 px wide), so most ``"gaussian"`` samples land on, beside,
+            above or below the chosen object.
+        max_tries: object-based draws before falling back to uniform positions.
+        mode: ``"gaussian"`` (isotropic around the centre), ``"band"`` (Gaussian in ``x``,
+            uniform in ``y``) or ``"extent"`` (uniform in ``x`` over the object's span, jittered
+            by ``sigma``, uniform in ``y``); see the module docstring.
+        snap: An illegal draw is moved vertically onto the nearest surface within this many
+            px (:func:`~puzzles.families.vt.placement.snap_vertical`) instead of being
+            redrawn; 0 redraws.
+
+    Raises:
+        ValueError: an unknown ``mode``, a non-positive ``sigma`` or a negative ``max_tries``.
+    """
+
+    sigma: float = 50.0
+    max_tries: int = 200
+    mode: str = "gaussian"
+    snap: float = 0.0
+
+    def __post_init__(self) -> None:
+        if self.mode not in MODES:
+            raise ValueError(f"ObjectPrior.mode must be one of {MODES}, got {self.mode!r}")
+        if not (isinstance(self.sigma, (int, float)) and math.isfinite(self.sigma)
+                and self.sigma > 0):
+            raise ValueError(f"ObjectPrior.sigma must be a positive number, got {self.sigma!r}")
+        if not (isinstance(self.snap, (int, float)) and math.isfinite(self.snap)
+                and self.snap >= 0):
+            raise ValueError(f"ObjectPrior.snap must be a non-negative number, got {self.snap!r}")
+        if not isinstance(self.max_tries, int) or self.max_tries < 0:
+            raise ValueError(
+                f"ObjectPrior.max_tries must be a non-negative integer, got {self.max_tries!r}")
+
+    def spans(self, puzzle: Puzzle) -> np.ndarray:
+        """``D x 2`` initial horizontal extents ``(xmin, xmax)`` of the dynamic objects."""
+        base = puzzle.baseline
+        if not base.boxes.size:
+            return np.array([[0.0, puzzle.width]])
+        return base.boxes[0][:, [0, 2]]
+
+    def centres(self, puzzle: Puzzle) -> np.ndarray:
+        """``D x 2`` initial centres of the dynamic objects."""
+        base = puzzle.baseline
+        return base.positions[0] if base.positions.size else np.full((1, 2), puzzle.width / 2)
+
+    def _points(self, puzzle: Puzzle, tools: list[str], rng: np.random.Generator) -> np.ndarray:
+        """``n x 2`` object-based placement points for ``n`` tools (before legality)."""
+        centres = self.centres(puzzle)
+        n = len(tools)
+        pick = rng.integers(len(centres), size=n)
+        xy = centres[pick] + rng.normal(0, self.sigma, (n, 2))
+        if self.mode == "extent":
+            spans = self.spans(puzzle)
+            pad = np.array([_half_width(puzzle, t) for t in tools])
+            lo, hi = spans[pick, 0] - pad, spans[pick, 1] + pad
+            xy[:, 0] += rng.uniform(lo, hi) - centres[pick, 0]
+        if self.mode in ("band", "extent"):
+            xy[:, 1] = rng.uniform(0, puzzle.height, size=n)
+        return xy
+
+    def sample_batch(self, puzzle: Puzzle, n: int, rng: np.random.Generator,
+                     max_draws: int | None = None) -> list[Action]:
+        r"""Up to ``n`` legal actions from the prior, drawn and checked in bulk.
+
+        Unlike :meth:`sample_many` there is no per-sample fallback to uniform positions and
+        legality is the fast :meth:`~puzzles.rollout.Puzzle.legal_mask` only: this is for
+        candidate sets (whose members are checked again when executed).
+
+        Args:
+            puzzle: the puzzle.
+            n: the number of actions wanted.
+            rng: the random generator.
+            max_draws: at most this many draws (default ``20 n``); fewer than ``n`` actions
+                are returned when the prior rarely lands on a legal placement.
+        """
+        names = puzzle.tool_names
+        max_draws = 20 * n if max_draws is None else max_draws
+        out: list[Action] = []
+        drawn = 0
+        while len(out) < n and drawn < max_draws:
+            m = min(max(2 * (n - len(out)), 16), max_draws - drawn)
+            drawn += m
+            tools = [names[i] for i in rng.integers(len(names), size=m)]
+            xy = self._points(puzzle, tools, rng)
+            inside = (xy[:, 0] > 0) & (xy[:, 0] < puzzle.width) & (xy[:, 1] > 0) & \
+                (xy[:, 1] < puzzle.height)
+            acts = [Action(t, float(x), float(y))
+                    for t, (x, y), ok in zip(tools, xy, inside, strict=True) if ok]
+            kept = [a for a in snap_vertical(puzzle, acts, max_shift=self.snap) if a]
+            out += kept[:n - len(out)]
+        return out
+
+    def sample(
+        self,
+        puzzle: Puzzle,
+        rng: np.random.Generator,
+        legal_only: bool = True,
+        tool: str | None = None,
+    ) -> Action:
+        """One action from the prior (legal unless ``legal_only`` is False).
+
+        Args:
+            puzzle: the puzzle.
+            rng: the random generator.
+            legal_only: redraw illegal placements (otherwise only points outside the world are
+                redrawn).
+            tool: sample positions for this tool only (default: a uniformly random tool).
+
+        Raises:
+            RuntimeError: no legal placement was found.
+        """
+        names = puzzle.tool_names
+        w, h = puzzle.width, puzzle.height
+        drawn, batch = 0, _FIRST_BATCH
+        while drawn < self.max_tries + 1000:
+            n = min(batch, self.max_tries + 1000 - drawn)
+            batch = min(2 * batch, _MAX_BATCH)
+            tools = [tool] * n if tool else [names[i] for i in rng.integers(len(names), size=n)]
+            if drawn < self.max_tries:
+                n = min(n, self.max_tries - drawn)
+                tools = tools[:n]
+                xy = self._points(puzzle, tools, rng)
+            else:
+                xy = rng.uniform(0, [w, h], size=(n, 2))
+            drawn += n
+            if legal_only:
+                a = _first_legal(puzzle, tools, xy, self.snap if drawn <= self.max_tries else 0.0)
+                if a is not None:
+                    return a
+            else:
+                ok = np.flatnonzero(
+                    (xy[:, 0] > 0) & (xy[:, 0] < w) & (xy[:, 1] > 0) & (xy[:, 1] < h)
+                )
+                if ok.size:
+                    i = ok[0]
+                    return Action(tools[i], float(xy[i, 0]), float(xy[i, 1]))
+        raise RuntimeError(f"no legal placement found for {puzzle.name!r}")
+
+    def sample_many(
+        self, puzzle: Puzzle, n: int, rng: np.random.Generator, legal_only: bool = True
+    ) -> list[Action]:
+        """``n`` independent samples of :meth:`sample`."""
+        return [self.sample(puzzle, rng, legal_only) for _ in range(n)]
+
+
+def uniform_legal(puzzle: Puzzle, rng: np.random.Generator, max_tries: int = 10000) -> Action:
+    """A uniformly random legal action (tool uniform, position uniform over the world).
+
+    Raises:
+        RuntimeError: no legal placement in ``max_tries`` draws.
+    """
+    names = puzzle.tool_names
+    drawn, batch = 0, _FIRST_BATCH
+    while drawn < max_tries:
+        n = min(batch, max_tries - drawn)
+        batch = min(2 * batch, _MAX_BATCH)
+        tools = [names[i] for i in rng.integers(len(names), size=n)]
+        xy = rng.uniform(0, [puzzle.width, puzzle.height], size=(n, 2))
+        drawn += n
+        a = _first_legal(puzzle, tools, xy)
+        if a is not None:
+            return a
+    raise RuntimeError(f"no legal placement found for {puzzle.name!r}")
