@@ -22,7 +22,8 @@ from puzzles.noise import (
     scene_contacts,
     static_groups,
 )
-from puzzles.rollout import ILLEGAL, Puzzle, Rollout, SettleRule
+from puzzles.puzzle import Puzzle
+from puzzles.rollout import ILLEGAL, Rollout, SettleRule
 from puzzles.score import (
     DEFAULT_BETA,
     UNSOLVED_SCALE,

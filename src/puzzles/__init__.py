@@ -1,7 +1,9 @@
 """Virtual Tools puzzles on a pymunk engine faithful to the reference implementation."""
 
+from puzzles.actions import Action, ActionError, ActionSpace, ToolPlacementSpace
 from puzzles.families.vt.format import from_vt_dict, load_vt_level, to_vt_dict, write_vt_level
-from puzzles.rollout import ILLEGAL, SOLVED, UNSOLVED, Action, ActionError, Puzzle, Rollout
+from puzzles.puzzle import Puzzle
+from puzzles.rollout import ILLEGAL, SOLVED, UNSOLVED, Rollout
 from puzzles.spec import PuzzleFormatError, PuzzleSpec, load_spec, parse_spec, save_spec
 
 __all__ = [
@@ -10,6 +12,7 @@ __all__ = [
     "UNSOLVED",
     "Action",
     "ActionError",
+    "ActionSpace",
     "Puzzle",
     "PuzzleFormatError",
     "PuzzleSpec",
@@ -19,6 +22,7 @@ __all__ = [
     "load_vt_level",
     "parse_spec",
     "save_spec",
+    "ToolPlacementSpace",
     "to_vt_dict",
     "write_vt_level",
 ]

@@ -21,7 +21,9 @@ import typer
 from rich.console import Console
 from rich.table import Table
 
-from puzzles.rollout import SOLVED, ActionError, Puzzle
+from puzzles.actions import ActionError
+from puzzles.puzzle import Puzzle
+from puzzles.rollout import SOLVED
 from puzzles.spec import PuzzleFormatError, PuzzleSpec, parse_spec, read_json
 
 app = typer.Typer(add_completion=False, no_args_is_help=True,

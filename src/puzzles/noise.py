@@ -64,7 +64,8 @@ import numpy as np
 import pymunk as pm
 from pymunk._chipmunk_cffi import ffi, lib
 
-from puzzles.rollout import Puzzle, Rollout, SettleRule
+from puzzles.puzzle import Puzzle
+from puzzles.rollout import Rollout, SettleRule
 from puzzles.spec import PuzzleSpec, parse_spec
 from puzzles.world import COLTYPE_PLACED, COLTYPE_SOLID, Simulation
 

@@ -22,7 +22,9 @@ import numpy as np
 from PIL import Image, ImageColor, ImageDraw, ImageFont
 
 from puzzles import geometry
-from puzzles.rollout import Action, Puzzle, Rollout
+from puzzles.actions import Action
+from puzzles.puzzle import Puzzle
+from puzzles.rollout import Rollout
 from puzzles.spec import PuzzleSpec
 from puzzles.world import TOOL_NAME, Simulation
 

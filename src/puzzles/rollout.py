@@ -1,4 +1,4 @@
-"""Puzzles you can act on: ``Puzzle.run(action) -> Rollout``.
+"""Rollouts: what one run of a puzzle recorded, and the loop that runs a prepared world.
 
 A rollout records, every clock step (0.1 s), the position, angle, velocity and axis-aligned box
 of every dynamic object and of the placed tool. Illegal actions are never simulated. A run ends
@@ -12,17 +12,14 @@ resting contacts jittering so that bodies never fall asleep.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
-from functools import cached_property
 from typing import Any
 
 import numpy as np
 from pymunk._chipmunk import lib as _cp
 
 from puzzles.goals import NOT_IN
-from puzzles.spec import PuzzleSpec
-from puzzles.world import PLACEMENT_CHECK_STEP, Simulation, ToolProbe
+from puzzles.world import Simulation
 
 ILLEGAL, SOLVED, UNSOLVED = "illegal", "solved", "unsolved"
 
@@ -84,33 +81,6 @@ def _still(bodies: list, rule: SettleRule) -> bool:
     return True
 
 
-class ActionError(ValueError):
-    """An action that does not name a tool of the puzzle or a finite position."""
-
-
-@dataclass(frozen=True)
-class Action:
-    """Place ``tool`` with its placement point at ``(x, y)`` (pixels, y up)."""
-
-    tool: str
-    x: float
-    y: float
-
-    @classmethod
-    def coerce(cls, action: Any) -> Action:
-        """Accept an :class:`Action`, ``(tool, x, y)``, ``(tool, (x, y))`` or a dict."""
-        if isinstance(action, Action):
-            return action
-        if isinstance(action, dict):
-            x, y = action["position"]
-            return cls(str(action["tool"]), float(x), float(y))
-        if len(action) == 2:
-            tool, (x, y) = action
-        else:
-            tool, x, y = action
-        return cls(str(tool), float(x), float(y))
-
-
 @dataclass
 class Rollout:
     r"""The outcome and trajectory of one action.
@@ -126,7 +96,7 @@ class Rollout:
         boxes: ``T x n x 4`` axis-aligned boxes ``(xmin, ymin, xmax, ymax)``.
     """
 
-    action: Action | None
+    action: Any
     status: str
     time: float = 0.0
     names: list[str] = field(default_factory=list)
@@ -205,7 +175,7 @@ def _boxes(entity, states: np.ndarray) -> np.ndarray:
 def simulate(
     sim: Simulation,
     max_time: float,
-    action: Action | None = None,
+    action: Any = None,
     record: bool = True,
     stop_when_asleep: bool = True,
     settle: SettleRule | None = None,
@@ -239,158 +209,15 @@ def simulate(
     return rec.fill(out) if rec else out
 
 
-class Puzzle:
-    r"""A puzzle you can act on, with PHYRE's plain simulator API in mind.
+_MOVED = {"Puzzle": "puzzles.puzzle", "Action": "puzzles.actions", "ActionError": "puzzles.actions"}
 
-    Args:
-        spec: the puzzle specification.
-        max_time: time limit of a run, clock seconds (20 in Virtual Tools).
-        clock_step: clock seconds per recorded step (0.1 in Virtual Tools).
-    """
 
-    def __init__(self, spec: PuzzleSpec, max_time: float = 20.0, clock_step: float = 0.1):
-        self.spec = spec
-        self.max_time = max_time
-        self.clock_step = clock_step
+def __getattr__(name: str) -> Any:
+    if name in _MOVED:  # deprecated: the names' old home, for one release
+        import importlib
+        import warnings
 
-    def __repr__(self) -> str:
-        return f"Puzzle({self.name!r}, tools={self.tool_names})"
-
-    @property
-    def name(self) -> str:
-        return self.spec.name
-
-    @property
-    def tool_names(self) -> list[str]:
-        return self.spec.tool_names
-
-    @property
-    def width(self) -> float:
-        return self.spec.world.width
-
-    @property
-    def height(self) -> float:
-        return self.spec.world.height
-
-    def dynamic_objects(self) -> list[str]:
-        """Names of the puzzle's dynamic objects, in puzzle order."""
-        return [o.name for o in self.spec.objects if getattr(o, "dynamic", False)]
-
-    def targets(self) -> list[str]:
-        """Objects whose arrival (or contact) the goal condition asks for."""
-        g = self.spec.goal
-        if g.kind == "touch":
-            return [n for n in g.objects if n != "*"]
-        return (
-            list(g.objects)
-            if not g.any_object
-            else [n for n in self.dynamic_objects() if n not in g.exclude]
-        )
-
-    def check_action(self, action: Any) -> Action:
-        """Coerce and validate an action, raising :class:`ActionError` on a bad tool or number."""
-        try:
-            a = Action.coerce(action)
-        except (TypeError, ValueError, KeyError) as err:
-            raise ActionError(f"not an action: {action!r} ({err})") from None
-        if a.tool not in self.spec.tools:
-            raise ActionError(
-                f"puzzle {self.name!r} has no tool {a.tool!r}; tools are {self.tool_names}"
-            )
-        return a
-
-    def new_simulation(self, spec: PuzzleSpec | None = None) -> Simulation:
-        return Simulation(spec or self.spec, self.clock_step)
-
-    def is_legal(self, action: Any) -> bool:
-        """Whether the tool can be placed there (inside the world, overlapping nothing)."""
-        a = self.check_action(action)
-        if not (math.isfinite(a.x) and math.isfinite(a.y)):
-            return False
-        return self.new_simulation().place_tool(self.spec.tools[a.tool], a.x, a.y)
-
-    def legal_mask(self, actions: Iterable[Any]) -> np.ndarray:
-        """Legality of many actions at once, on one world stepped once by 1e-6 s.
-
-        The exact check (:meth:`is_legal`, :meth:`run`) steps a fresh world by 1e-6 s per tool
-        part; stepping once moves resting bodies by ~1e-10 px, so the answers agree except for
-        placements that touch an object to within that distance.
-        """
-        probes = self._probes
-        out = []
-        for action in actions:
-            a = self.check_action(action)
-            ok = (
-                math.isfinite(a.x)
-                and math.isfinite(a.y)
-                and 0 < a.x < self.width
-                and 0 < a.y < self.height
-            )
-            out.append(ok and not probes[a.tool].overlaps(a.x, a.y))
-        return np.array(out, dtype=bool)
-
-    @cached_property
-    def _probes(self) -> dict[str, ToolProbe]:
-        sim = self.new_simulation()
-        sim.space.step(PLACEMENT_CHECK_STEP)
-        return {name: sim.probe(parts) for name, parts in self.spec.tools.items()}
-
-    def __getstate__(self) -> dict:
-        state = self.__dict__.copy()
-        state.pop("_probes", None)  # pymunk spaces with callbacks do not pickle
-        return state
-
-    def run(
-        self,
-        action: Any = None,
-        record: bool = True,
-        spec: PuzzleSpec | None = None,
-        on_build: Callable[[Simulation], None] | None = None,
-        settle: SettleRule | None = None,
-    ) -> Rollout:
-        r"""Simulate an action (``None``: no tool at all).
-
-        Args:
-            action: an :class:`Action` or ``(tool, x, y)``; ``None`` runs the scene untouched.
-            record: keep the trajectory (otherwise only the outcome).
-            spec: run this variant of the puzzle's spec instead (used by the noisy simulator).
-            on_build: called with the new simulation before the tool is placed (e.g. to
-                install collision noise).
-            settle: stop the physics early once every body is still (see
-                :class:`SettleRule`); ``None`` runs to the win, sleep or the time limit.
-
-        Returns:
-            The rollout. An illegal action has status ``"illegal"`` and was not simulated.
-        """
-        a = None if action is None else self.check_action(action)
-        sim = self.new_simulation(spec)
-        if on_build is not None:
-            on_build(sim)
-        if a is not None:
-            if not (math.isfinite(a.x) and math.isfinite(a.y)):
-                return Rollout(a, ILLEGAL)
-            if not sim.place_tool((spec or self.spec).tools[a.tool], a.x, a.y):
-                return Rollout(a, ILLEGAL)
-        return simulate(sim, self.max_time, a, record, settle=settle)
-
-    @cached_property
-    def baseline(self) -> Rollout:
-        """The no-action rollout (the counterfactual), computed once."""
-        return self.run(None)
-
-    def run_many(
-        self,
-        actions: Iterable[Any],
-        n_jobs: int = -1,
-        record: bool = True,
-        batch_size: int | str = "auto",
-    ) -> list[Rollout]:
-        """Run many actions across processes (joblib); results keep the input order."""
-        from joblib import Parallel, delayed
-
-        actions = [self.check_action(a) for a in actions]
-        if n_jobs == 1 or len(actions) < 2:
-            return [self.run(a, record) for a in actions]
-        return Parallel(n_jobs=n_jobs, batch_size=batch_size)(
-            delayed(self.run)(a, record) for a in actions
-        )
+        warnings.warn(f"puzzles.rollout.{name} is deprecated; import it from {_MOVED[name]}",
+                      DeprecationWarning, stacklevel=2)
+        return getattr(importlib.import_module(_MOVED[name]), name)
+    raise AttributeError(f"module 'puzzles.rollout' has no attribute {name!r}")

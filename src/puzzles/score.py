@@ -54,7 +54,8 @@ import numpy as np
 
 from puzzles import geometry
 from puzzles.noise import MentalSimulator
-from puzzles.rollout import ILLEGAL, Puzzle, Rollout
+from puzzles.puzzle import Puzzle
+from puzzles.rollout import ILLEGAL, Rollout
 from puzzles.spec import ANY, PuzzleSpec
 from puzzles.world import Simulation
 

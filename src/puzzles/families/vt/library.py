@@ -10,7 +10,7 @@ import os
 from functools import lru_cache
 from pathlib import Path
 
-from puzzles.rollout import Puzzle
+from puzzles.puzzle import Puzzle
 from puzzles.spec import PuzzleSpec, load_spec
 
 LIBRARY = Path(__file__).parent / "levels"
@@ -68,8 +68,11 @@ def load_puzzle_spec(name: str) -> PuzzleSpec:
 
 
 def load_puzzle(name: str, **kwargs) -> Puzzle:
-    """A :class:`~puzzles.rollout.Puzzle` from the library, by name."""
-    return Puzzle(load_puzzle_spec(name), **kwargs)
+    """A :class:`~puzzles.puzzle.Puzzle` from the library, by name, with Virtual Tools'
+    action space (tools snap onto surfaces)."""
+    from puzzles.families.vt.actions import VTActionSpace
+
+    return Puzzle(load_puzzle_spec(name), **{"action_space": VTActionSpace, **kwargs})
 
 
 def reference_dir() -> Path | None:

@@ -20,7 +20,8 @@ from typing import Any
 
 import numpy as np
 
-from puzzles.rollout import Action, Puzzle
+from puzzles.actions import Action
+from puzzles.puzzle import Puzzle
 
 __all__ = ["snap_vertical"]
 

@@ -49,8 +49,9 @@ from typing import Any, Literal
 import numpy as np
 
 from puzzles import geometry
+from puzzles.actions import Action
 from puzzles.families.vt.format import load_vt_level
-from puzzles.rollout import Action, Puzzle
+from puzzles.puzzle import Puzzle
 from puzzles.spec import (
     PuzzleFormatError,
     PuzzleSpec,

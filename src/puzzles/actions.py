@@ -1,0 +1,261 @@
+r"""Action spaces: what an agent may do in a puzzle, as data (numpy, no torch).
+
+An :class:`ActionSpace` is the one place that knows what an action of a puzzle is. It says
+
+* how an action maps to a row of the *unit encoding*: ``d`` columns, the continuous ones
+  scaled to ``[0, 1]`` and the categorical ones holding an integer code (:attr:`cat_dims`),
+  which is what a GP sees (:meth:`to_unit`, :meth:`from_unit`, :meth:`bounds`);
+* how a point of the unit cube becomes an action, so that quasi-random candidates are spread
+  over the whole space, categories included (:meth:`from_cube`, :attr:`cube_dim`);
+* how an action splits into its category and its continuous values in the world's own units
+  (:meth:`split`, :meth:`join`, :attr:`lower`, :attr:`upper`), for policies and perturbations;
+* which actions are legal (:meth:`legal_mask`, exact :meth:`is_legal`) and how an illegal one
+  may move to a legal one nearby (:meth:`snap`);
+* what the world places for an action (:meth:`placement`) and how an action is stored in a
+  result record (:meth:`to_record`, :meth:`from_record`).
+
+:class:`ToolPlacementSpace` is the space of puzzles whose spec lists tools (the project's
+format): an action is an :class:`Action` ``(tool, x, y)``, encoded as
+``[x / width, y / height, tool_index]``. A family may subclass it (Virtual Tools adds snapping
+onto surfaces) or define a space of its own (a ball of chosen position and radius).
+"""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from collections.abc import Sequence
+from dataclasses import asdict, dataclass
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+if TYPE_CHECKING:
+    from puzzles.puzzle import Puzzle
+    from puzzles.spec import PuzzleSpec
+
+__all__ = ["Action", "ActionError", "ActionSpace", "Placement", "ToolPlacementSpace"]
+
+
+class ActionError(ValueError):
+    """An action that the puzzle's action space does not accept (names what is wrong)."""
+
+
+@dataclass(frozen=True)
+class Placement:
+    r"""What the world adds for an action: a rigid body of convex parts at a point.
+
+    Attributes:
+        parts: convex polygons, vertices relative to the placement point.
+        x, y: the placement point (world coordinates).
+    """
+
+    parts: Sequence[Sequence[Sequence[float]]]
+    x: float
+    y: float
+
+
+class ActionSpace(ABC):
+    r"""The actions of one puzzle (see the module docstring).
+
+    Attributes:
+        puzzle: the puzzle whose actions these are.
+        dim: ``d``, the columns of the unit encoding.
+        cat_dims: indices of the categorical columns (integer codes ``0 .. k - 1``).
+        cube_dim: dimension of the unit cube that :meth:`from_cube` maps to actions.
+        categories: the names of the categories (one component when there is no categorical
+            column: ``[None]``).
+        lower, upper: bounds of the continuous values in the world's units (length
+            ``d - len(cat_dims)``).
+    """
+
+    dim: int
+    cat_dims: list[int]
+    cube_dim: int
+    categories: list[Any]
+    lower: np.ndarray
+    upper: np.ndarray
+
+    def __init__(self, puzzle: Puzzle) -> None:
+        self.puzzle = puzzle
+
+    def __repr__(self) -> str:
+        return f"{type(self).__name__}({self.puzzle.name!r})"
+
+    # ---- what an action is ------------------------------------------------------------------
+    @abstractmethod
+    def check(self, action: Any) -> Any:
+        r"""Coerce and validate one action; raises :class:`ActionError` naming the problem."""
+
+    @abstractmethod
+    def split(self, action: Any) -> tuple[int, np.ndarray]:
+        r"""``(category index, continuous values in world units)`` of an action."""
+
+    @abstractmethod
+    def join(self, category: int, values: Sequence[float]) -> Any:
+        r"""The action of category index ``category`` with continuous ``values`` (world units)."""
+
+    @abstractmethod
+    def placement(self, action: Any, spec: PuzzleSpec | None = None) -> Placement:
+        r"""What the world places for a checked action (in ``spec``, a variant of the puzzle's
+        own spec such as a noisy one, when given)."""
+
+    # ---- encodings --------------------------------------------------------------------------
+    @property
+    def cont_dims(self) -> list[int]:
+        r"""Indices of the continuous columns of the unit encoding."""
+        return [i for i in range(self.dim) if i not in self.cat_dims]
+
+    def bounds(self) -> np.ndarray:
+        r"""``2 x d`` bounds of the unit encoding: ``[0, 1]`` for continuous columns and
+        ``[0, k - 1]`` for a categorical column with ``k`` categories."""
+        b = np.zeros((2, self.dim))
+        b[1, self.cont_dims] = 1.0
+        b[1, self.cat_dims] = len(self.categories) - 1
+        return b
+
+    @abstractmethod
+    def to_unit(self, actions: Sequence[Any]) -> np.ndarray:
+        r"""``n x d`` unit encoding of ``n`` actions."""
+
+    @abstractmethod
+    def from_unit(self, U: np.ndarray) -> list[Any]:
+        r"""Actions of ``n x d`` unit-encoded rows (categorical codes rounded and clipped)."""
+
+    @abstractmethod
+    def from_cube(self, U: np.ndarray) -> list[Any]:
+        r"""Actions of ``n x cube_dim`` points of the unit cube (categories stratified)."""
+
+    def sample(self, n: int, rng: np.random.Generator) -> list[Any]:
+        r"""``n`` actions drawn uniformly over the space (legal or not)."""
+        return self.from_cube(rng.random((n, self.cube_dim)))
+
+    # ---- legality ---------------------------------------------------------------------------
+    def inside(self, values: np.ndarray) -> np.ndarray:
+        r"""Which rows of ``n x c`` continuous values lie strictly inside the bounds."""
+        values = np.asarray(values, dtype=float)
+        return ((values > self.lower) & (values < self.upper)).all(axis=-1)
+
+    def legal_mask(self, actions: Sequence[Any]) -> np.ndarray:
+        r"""Fast legality of many actions (:meth:`Puzzle.legal_mask`)."""
+        if len(actions) == 0:
+            return np.zeros(0, dtype=bool)
+        return self.puzzle.legal_mask(actions)
+
+    def is_legal(self, action: Any) -> bool:
+        r"""Exact legality of one action (:meth:`Puzzle.is_legal`)."""
+        return self.puzzle.is_legal(action)
+
+    def snap(self, actions: Sequence[Any], max_shift: float) -> list[Any | None]:
+        r"""Each action if legal, else a legal one nearby or ``None``.
+
+        The base class has no notion of "nearby" and only drops illegal actions.
+        """
+        mask = self.legal_mask(actions)
+        return [a if ok else None for a, ok in zip(actions, mask, strict=True)]
+
+    # ---- records ----------------------------------------------------------------------------
+    def to_record(self, action: Any) -> dict:
+        r"""The action as plain JSON data (a dataclass action: its fields)."""
+        return asdict(action)
+
+    def from_record(self, record: dict) -> Any:
+        r"""The action stored by :meth:`to_record`."""
+        return self.check(record)
+
+
+@dataclass(frozen=True)
+class Action:
+    """Place ``tool`` with its placement point at ``(x, y)`` (pixels, y up)."""
+
+    tool: str
+    x: float
+    y: float
+
+    @classmethod
+    def coerce(cls, action: Any) -> Action:
+        """Accept an :class:`Action`, ``(tool, x, y)``, ``(tool, (x, y))`` or a dict
+        (``{"tool", "x", "y"}`` or ``{"tool", "position"}``)."""
+        if isinstance(action, Action):
+            return action
+        if isinstance(action, dict):
+            x, y = action["position"] if "position" in action else (action["x"], action["y"])
+            return cls(str(action["tool"]), float(x), float(y))
+        if len(action) == 2:
+            tool, (x, y) = action
+        else:
+            tool, x, y = action
+        return cls(str(tool), float(x), float(y))
+
+
+class ToolPlacementSpace(ActionSpace):
+    r"""Place one of the spec's tools at a point: rows ``[x / width, y / height, tool_index]``.
+
+    Column 2 is categorical: the tool's index in ``puzzle.tool_names``. :meth:`from_cube` reads
+    the first two coordinates as the position and cuts the third into ``len(tool_names)`` equal
+    intervals for the tool, so tools are stratified like positions.
+
+    Args:
+        puzzle: a puzzle whose spec has tools.
+    """
+
+    dim = 3
+    cat_dims = [2]
+    cube_dim = 3
+
+    def __init__(self, puzzle: Puzzle) -> None:
+        super().__init__(puzzle)
+        self.categories = list(puzzle.tool_names)
+        self.width = float(puzzle.width)
+        self.height = float(puzzle.height)
+        self.lower = np.zeros(2)
+        self.upper = np.array([self.width, self.height])
+
+    def __repr__(self) -> str:
+        return f"{type(self).__name__}({self.puzzle.name!r}, tools={self.categories})"
+
+    @property
+    def tools(self) -> list[str]:
+        return self.categories
+
+    def check(self, action: Any) -> Action:
+        try:
+            a = Action.coerce(action)
+        except (TypeError, ValueError, KeyError) as err:
+            raise ActionError(f"not an action: {action!r} ({err})") from None
+        if a.tool not in self.puzzle.spec.tools:
+            raise ActionError(f"puzzle {self.puzzle.name!r} has no tool {a.tool!r}; "
+                              f"tools are {self.categories}")
+        return a
+
+    def split(self, action: Action) -> tuple[int, np.ndarray]:
+        return self.categories.index(action.tool), np.array([action.x, action.y])
+
+    def join(self, category: int, values: Sequence[float]) -> Action:
+        return Action(self.categories[category], float(values[0]), float(values[1]))
+
+    def placement(self, action: Action, spec: PuzzleSpec | None = None) -> Placement:
+        return Placement((spec or self.puzzle.spec).tools[action.tool], action.x, action.y)
+
+    def to_unit(self, actions: Sequence[Any]) -> np.ndarray:
+        rows = []
+        for action in actions:
+            a = Action.coerce(action)
+            if a.tool not in self.categories:
+                raise ActionError(f"unknown tool {a.tool!r}; tools are {self.categories}")
+            rows.append((a.x / self.width, a.y / self.height, float(self.categories.index(a.tool))))
+        return np.array(rows, dtype=float).reshape(len(rows), self.dim)
+
+    def from_unit(self, U: np.ndarray) -> list[Action]:
+        out = []
+        k_max = len(self.categories) - 1
+        for x, y, k in np.asarray(U, dtype=float).reshape(-1, self.dim):
+            tool = self.categories[int(np.clip(round(float(k)), 0, k_max))]
+            out.append(Action(tool, float(x) * self.width, float(y) * self.height))
+        return out
+
+    def from_cube(self, U: np.ndarray) -> list[Action]:
+        U = np.asarray(U, dtype=float)
+        n = len(self.categories)
+        k = np.minimum((U[:, 2] * n).astype(int), n - 1)
+        return [Action(self.categories[t], float(u[0]) * self.width, float(u[1]) * self.height)
+                for u, t in zip(U, k, strict=True)]

@@ -1,0 +1,79 @@
+r"""What a benchmark family supplies: its puzzles and splits, action space, attempt cap, physics.
+
+A family is a folder under :mod:`puzzles.families` plus one entry in the registry
+(:data:`puzzles.families.FAMILIES`), as PHYRE registers its action tiers. Everything that is
+particular to one benchmark (level names, file formats, the time limit, the attempt cap, how a
+tool snaps onto a surface) lives in its folder; the engine (:mod:`puzzles.world`,
+:mod:`puzzles.rollout`, :mod:`puzzles.puzzle`) knows none of it.
+"""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from typing import Any
+
+from puzzles.puzzle import Puzzle
+
+__all__ = ["Family", "UnknownPuzzleError"]
+
+
+class UnknownPuzzleError(KeyError):
+    r"""A puzzle name that the family does not have (the message lists what it has)."""
+
+    def __str__(self) -> str:  # KeyError would quote the message
+        return str(self.args[0])
+
+
+class Family(ABC):
+    r"""A benchmark family.
+
+    Attributes:
+        name: the registry name (``"vt"``).
+        description: one line for listings.
+        max_attempts: real attempts an agent gets per puzzle (the AUCCESS ``K``).
+        splits: the split names, the evaluation one first (VT: ``("test", "train")``).
+    """
+
+    name: str
+    description: str
+    max_attempts: int
+    splits: tuple[str, ...]
+
+    def __repr__(self) -> str:
+        return f"<family {self.name!r}: {self.description}>"
+
+    @property
+    def test_split(self) -> str:
+        r"""The split agents are evaluated on."""
+        return self.splits[0]
+
+    @abstractmethod
+    def puzzle_names(self, split: str | None = None) -> list[str]:
+        r"""Names of the puzzles of ``split`` (default: :attr:`test_split`), in the family's
+        order. Raises ``ValueError`` naming the splits for an unknown one."""
+
+    @abstractmethod
+    def load_puzzle(self, name: str) -> Puzzle:
+        r"""The puzzle called ``name``, with the family's physics and action space; raises
+        :class:`UnknownPuzzleError` naming where to look."""
+
+    def has_puzzle(self, name: str) -> bool:
+        r"""Whether :meth:`load_puzzle` knows ``name``."""
+        try:
+            self.load_puzzle(name)
+        except UnknownPuzzleError:
+            return False
+        return True
+
+    def _check_split(self, split: str | None) -> str:
+        split = self.test_split if split is None else split
+        if split not in self.splits:
+            raise ValueError(f"family {self.name!r} has no split {split!r}; "
+                             f"splits are {list(self.splits)}")
+        return split
+
+    def describe(self) -> dict[str, Any]:
+        r"""Plain data for listings: name, description, attempt cap, puzzles per split."""
+        return {"name": self.name, "description": self.description,
+                "max_attempts": self.max_attempts,
+                "splits": {s: len(self.puzzle_names(s)) for s in self.splits}}

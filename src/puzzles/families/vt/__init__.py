@@ -1,0 +1,43 @@
+r"""The Virtual Tools family (Allen, Smith & Tenenbaum 2020): 20 original levels to test on,
+207 variations of them to train on, three tools, 10 attempts.
+
+The folder holds what is particular to Virtual Tools: its level-file format
+(:mod:`~puzzles.families.vt.format`), the stored levels (:mod:`~puzzles.families.vt.library`),
+the variation templates and generator (:mod:`~puzzles.families.vt.variations`), tool placement
+with snapping (:mod:`~puzzles.families.vt.actions`, :mod:`~puzzles.families.vt.placement`) and
+SSUP's object prior (:mod:`~puzzles.families.vt.priors`).
+"""
+
+from __future__ import annotations
+
+from puzzles.families.base import Family, UnknownPuzzleError
+from puzzles.families.vt import library
+from puzzles.puzzle import Puzzle
+
+__all__ = ["FAMILY", "VTFamily"]
+
+
+class VTFamily(Family):
+    r"""Virtual Tools: splits ``"test"`` (the 20 originals, in the game's order) and
+    ``"train"`` (the variations; never the originals)."""
+
+    name = "vt"
+    description = "Virtual Tools: place one of three tools to get a ball into a goal"
+    max_attempts = 10
+    splits = ("test", "train")
+
+    def puzzle_names(self, split: str | None = None) -> list[str]:
+        split = self._check_split(split)
+        return library.list_puzzles("original" if split == "test" else "variations")
+
+    def load_puzzle(self, name: str) -> Puzzle:
+        try:
+            return library.load_puzzle(name)
+        except KeyError:
+            raise UnknownPuzzleError(
+                f"no Virtual Tools puzzle named {name!r}; original levels are: "
+                f"{', '.join(library.ORIGINAL_LEVELS)} (see `puzzles list --set variations` "
+                "for the variations)") from None
+
+
+FAMILY = VTFamily()

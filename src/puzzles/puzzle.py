@@ -1,0 +1,193 @@
+r"""A puzzle you can act on: ``Puzzle.run(action) -> Rollout``, with PHYRE's plain API in mind.
+
+A :class:`Puzzle` is a spec, the physics it runs under and its action space. What an action is
+(a tool at a point, a ball of some radius, ...) is the action space's business
+(:mod:`puzzles.actions`): the puzzle only asks it to check an action and to say what the world
+places for it. Illegal actions are never simulated.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Iterable
+from functools import cached_property
+from typing import Any
+
+import numpy as np
+
+from puzzles.actions import ActionSpace, ToolPlacementSpace
+from puzzles.rollout import ILLEGAL, Rollout, SettleRule, simulate
+from puzzles.spec import PuzzleSpec
+from puzzles.world import PLACEMENT_CHECK_STEP, Simulation, ToolProbe
+
+__all__ = ["Puzzle"]
+
+
+class Puzzle:
+    r"""A puzzle you can act on.
+
+    Args:
+        spec: the puzzle specification.
+        max_time: time limit of a run, clock seconds (20 in Virtual Tools).
+        clock_step: clock seconds per recorded step (0.1 in Virtual Tools).
+        action_space: the class (or any callable of the puzzle) giving the puzzle's
+            :class:`~puzzles.actions.ActionSpace`; default: placing one of the spec's tools.
+    """
+
+    def __init__(self, spec: PuzzleSpec, max_time: float = 20.0, clock_step: float = 0.1,
+                 action_space: Callable[[Puzzle], ActionSpace] = ToolPlacementSpace):
+        self.spec = spec
+        self.max_time = max_time
+        self.clock_step = clock_step
+        self._space_factory = action_space
+
+    def __repr__(self) -> str:
+        return f"Puzzle({self.name!r}, tools={self.tool_names})"
+
+    @property
+    def name(self) -> str:
+        return self.spec.name
+
+    @property
+    def tool_names(self) -> list[str]:
+        return self.spec.tool_names
+
+    @property
+    def width(self) -> float:
+        return self.spec.world.width
+
+    @property
+    def height(self) -> float:
+        return self.spec.world.height
+
+    @cached_property
+    def action_space(self) -> ActionSpace:
+        r"""The puzzle's :class:`~puzzles.actions.ActionSpace`."""
+        return self._space_factory(self)
+
+    def dynamic_objects(self) -> list[str]:
+        """Names of the puzzle's dynamic objects, in puzzle order."""
+        return [o.name for o in self.spec.objects if getattr(o, "dynamic", False)]
+
+    def targets(self) -> list[str]:
+        """Objects whose arrival (or contact) the goal condition asks for."""
+        g = self.spec.goal
+        if g.kind == "touch":
+            return [n for n in g.objects if n != "*"]
+        return (
+            list(g.objects)
+            if not g.any_object
+            else [n for n in self.dynamic_objects() if n not in g.exclude]
+        )
+
+    def check_action(self, action: Any) -> Any:
+        """Coerce and validate an action, raising :class:`~puzzles.actions.ActionError`."""
+        return self.action_space.check(action)
+
+    def new_simulation(self, spec: PuzzleSpec | None = None) -> Simulation:
+        return Simulation(spec or self.spec, self.clock_step)
+
+    def is_legal(self, action: Any) -> bool:
+        """Whether the action can be placed (inside the world, overlapping nothing)."""
+        p = self.action_space.placement(self.check_action(action))
+        if not (math.isfinite(p.x) and math.isfinite(p.y)):
+            return False
+        return self.new_simulation().place_tool(p.parts, p.x, p.y)
+
+    def legal_mask(self, actions: Iterable[Any]) -> np.ndarray:
+        """Legality of many actions at once, on one world stepped once by 1e-6 s.
+
+        The exact check (:meth:`is_legal`, :meth:`run`) steps a fresh world by 1e-6 s per part
+        placed; stepping once moves resting bodies by ~1e-10 px, so the answers agree except for
+        placements that touch an object to within that distance.
+        """
+        space, w, h = self.action_space, self.width, self.height
+        out = []
+        for action in actions:
+            p = space.placement(space.check(action))
+            out.append(math.isfinite(p.x) and math.isfinite(p.y) and 0 < p.x < w and 0 < p.y < h
+                       and not self._probe(p.parts).overlaps(p.x, p.y))
+        return np.array(out, dtype=bool)
+
+    def _probe(self, parts) -> ToolProbe:
+        """The reusable overlap check of a placement's parts (one per distinct parts list)."""
+        key = id(parts)
+        probe = self._probes.get(key)
+        if probe is None:
+            probe = self._probes[key] = (self._probe_world.probe(parts), parts)
+        return probe[0]
+
+    @cached_property
+    def _probe_world(self) -> Simulation:
+        sim = self.new_simulation()
+        sim.space.step(PLACEMENT_CHECK_STEP)
+        return sim
+
+    @cached_property
+    def _probes(self) -> dict[int, tuple[ToolProbe, Any]]:
+        return {}
+
+    def __getstate__(self) -> dict:
+        state = self.__dict__.copy()
+        for key in ("_probes", "_probe_world", "action_space"):  # pymunk spaces do not pickle
+            state.pop(key, None)
+        return state
+
+    def run(
+        self,
+        action: Any = None,
+        record: bool = True,
+        spec: PuzzleSpec | None = None,
+        on_build: Callable[[Simulation], None] | None = None,
+        settle: SettleRule | None = None,
+    ) -> Rollout:
+        r"""Simulate an action (``None``: nothing placed at all).
+
+        Args:
+            action: an action of the puzzle's space (e.g. an :class:`~puzzles.actions.Action`
+                or ``(tool, x, y)``); ``None`` runs the scene untouched.
+            record: keep the trajectory (otherwise only the outcome).
+            spec: run this variant of the puzzle's spec instead (used by the noisy simulator).
+            on_build: called with the new simulation before anything is placed (e.g. to
+                install collision noise).
+            settle: stop the physics early once every body is still (see
+                :class:`~puzzles.rollout.SettleRule`); ``None`` runs to the win, sleep or the
+                time limit.
+
+        Returns:
+            The rollout. An illegal action has status ``"illegal"`` and was not simulated.
+        """
+        a = None if action is None else self.check_action(action)
+        sim = self.new_simulation(spec)
+        if on_build is not None:
+            on_build(sim)
+        if a is not None:
+            p = self.action_space.placement(a, spec)
+            if not (math.isfinite(p.x) and math.isfinite(p.y)):
+                return Rollout(a, ILLEGAL)
+            if not sim.place_tool(p.parts, p.x, p.y):
+                return Rollout(a, ILLEGAL)
+        return simulate(sim, self.max_time, a, record, settle=settle)
+
+    @cached_property
+    def baseline(self) -> Rollout:
+        """The no-action rollout (the counterfactual), computed once."""
+        return self.run(None)
+
+    def run_many(
+        self,
+        actions: Iterable[Any],
+        n_jobs: int = -1,
+        record: bool = True,
+        batch_size: int | str = "auto",
+    ) -> list[Rollout]:
+        """Run many actions across processes (joblib); results keep the input order."""
+        from joblib import Parallel, delayed
+
+        actions = [self.check_action(a) for a in actions]
+        if n_jobs == 1 or len(actions) < 2:
+            return [self.run(a, record) for a in actions]
+        return Parallel(n_jobs=n_jobs, batch_size=batch_size)(
+            delayed(self.run)(a, record) for a in actions
+        )
+
