@@ -12,7 +12,7 @@ import argparse
 import statistics
 from collections import defaultdict
 
-from pik_kernel.benchmark import read_results
+from pik_kernel.bench import read_results
 
 
 def main() -> None:

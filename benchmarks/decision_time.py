@@ -13,7 +13,7 @@ import argparse
 
 from decision_stats import print_table  # benchmarks/ is the script's folder
 
-from pik_kernel.benchmark import agent_factory, build_agent
+from pik_kernel.bench import agent_factory, build_agent
 from puzzles.families.vt.library import load_puzzle
 
 AGENTS = ("causal-pik", "causal-pik-paper", "rbf", "ssup", "random")

@@ -19,7 +19,7 @@ import re
 from pathlib import Path
 
 from pik_kernel.agents.causal_pik import CausalPIKConfig
-from pik_kernel.benchmark import read_results
+from pik_kernel.bench import read_results
 
 _ROLLOUTS = re.compile(r"mental rollouts: (\d+)")
 

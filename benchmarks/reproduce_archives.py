@@ -17,7 +17,7 @@ from pathlib import Path
 
 from joblib import Parallel, delayed
 
-from pik_kernel.benchmark import make_agent, read_results
+from pik_kernel.bench import attempt_action, load_level, make_agent, read_results
 
 ARCHIVE = Path(__file__).resolve().parents[1] / "docs" / "results"
 DEFAULT_LABELS = {"causal-pik": 2, "rbf": 2, "ssup": 2, "random": 2, "causal-pik-paper": 1}
@@ -25,18 +25,14 @@ DEFAULT_LABELS = {"causal-pik": 2, "rbf": 2, "ssup": 2, "random": 2, "causal-pik
 
 def attempt_key(attempt: dict) -> tuple:
     r"""What must reproduce of one attempt: the action (either record format), solved, score."""
-    action = attempt.get("action")
-    if action is None:
-        action = {"tool": attempt["tool"], "x": attempt["x"], "y": attempt["y"]}
+    action = attempt_action(attempt)
     return tuple(sorted(action.items())), bool(attempt["solved"]), float(attempt["score"])
 
 
 def replay(record: dict) -> tuple[str, str, int, list[str]]:
     r"""Run one archived record again; the differences found (empty: identical)."""
-    from puzzles.families.vt.library import load_puzzle
-
     agent = make_agent(record["agent_key"], record.get("config") or None)
-    episode = agent.solve(load_puzzle(record["puzzle"]), record["max_attempts"], record["seed"])
+    episode = agent.solve(load_level(record["puzzle"]), record["max_attempts"], record["seed"])
     new = [attempt_key(a) for a in episode.to_dict()["attempts"]]
     old = [attempt_key(a) for a in record["attempts"]]
     diffs = []

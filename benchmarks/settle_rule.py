@@ -21,7 +21,7 @@ import numpy as np
 
 from pik_kernel.agents.base import mental_noise
 from pik_kernel.agents.causal_pik import CausalPIKConfig
-from pik_kernel.benchmark import read_results, resolve_levels
+from pik_kernel.bench import attempt_action, read_results, resolve_levels
 from puzzles.families.vt.library import load_puzzle
 from puzzles.noise import MentalSimulator
 from puzzles.rollout import SettleRule
@@ -33,8 +33,8 @@ ARCHIVE = (Path(__file__).resolve().parents[1] / "docs" / "results"
 
 def executed_actions(level: str, n: int) -> list[tuple[str, float, float]]:
     """The first ``n`` actions the archived Causal-PIK runs executed on ``level``."""
-    out = [(a["tool"], a["x"], a["y"]) for row in read_results(ARCHIVE)
-           if row["puzzle"] == level for a in row["attempts"]]
+    out = [(act["tool"], act["x"], act["y"]) for row in read_results(ARCHIVE)
+           if row["puzzle"] == level for act in map(attempt_action, row["attempts"])]
     return out[:n]
 
 

@@ -1,4 +1,4 @@
-r"""AUCCESS (auccess.py), the benchmark runner and summary (benchmark.py), plots and pik-bench."""
+r"""AUCCESS (auccess.py), the benchmark (pik_kernel.bench: runner, summary, plots, pik-bench)."""
 
 from __future__ import annotations
 
@@ -16,7 +16,7 @@ from PIL import Image
 from scipy.stats import pearsonr
 from typer.testing import CliRunner
 
-from pik_kernel import benchmark
+from pik_kernel import bench
 from pik_kernel.agents.base import Attempt, Episode
 from pik_kernel.auccess import (
     auccess,
@@ -28,7 +28,7 @@ from pik_kernel.auccess import (
     run_scores,
     success_curve,
 )
-from pik_kernel.benchmark import (
+from pik_kernel.bench import (
     AGENTS,
     BenchmarkError,
     ResultsFileWarning,
@@ -36,8 +36,8 @@ from pik_kernel.benchmark import (
     run_benchmark,
     summarise,
 )
-from pik_kernel.cli import app
-from pik_kernel.plots import write_plots
+from pik_kernel.bench.cli import app
+from pik_kernel.bench.plots import write_plots
 from puzzles.families.vt.library import ORIGINAL_LEVELS
 
 runner = CliRunner()
@@ -274,10 +274,10 @@ def test_runner_errors(fake, tmp_path):
     with pytest.raises(BenchmarkError, match="not valid JSON"):
         run_benchmark(fake, ["Basic"], 1, out, agent_config="{oops")
     assert not out.exists()
-    assert benchmark.resolve_levels(None) == list(ORIGINAL_LEVELS)
+    assert bench.resolve_levels(None) == list(ORIGINAL_LEVELS)
     for name in ("random", "ssup", "causal-pik", "rbf"):  # may not exist yet: a clear error
         try:
-            assert callable(benchmark.agent_factory(name))
+            assert callable(bench.agent_factory(name))
         except BenchmarkError as err:
             assert name in str(err)
 
@@ -464,7 +464,7 @@ def test_results_file_is_locked_while_running(fake, tmp_path):
 
 def test_real_random_agent_if_available(tmp_path):
     try:
-        benchmark.agent_factory("random")
+        bench.agent_factory("random")
     except BenchmarkError:
         pytest.skip("RandomAgent not available yet")
     out = tmp_path / "r.jsonl"
@@ -482,7 +482,7 @@ def test_gzipped_results_read_like_plain(tmp_path):
     plain.write_text("".join(json.dumps(r) + "\n" for r in records))
     packed = tmp_path / "r.jsonl.gz"
     packed.write_bytes(gzip.compress(plain.read_bytes()))
-    assert benchmark.read_results(packed) == benchmark.read_results(plain) == records
+    assert bench.read_results(packed) == bench.read_results(plain) == records
 
 
 def test_resuming_with_other_agent_defaults_is_refused(tmp_path, monkeypatch):

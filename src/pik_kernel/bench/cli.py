@@ -1,0 +1,154 @@
+r"""The ``pik-bench`` command: run the Virtual Tools benchmark and summarise results.
+
+Examples::
+
+    pik-bench vt --agent causal-pik --runs 100 [--levels Basic,Gap,path/to/puzzle.json]
+                 [--out results/vt-causal-pik.jsonl] [--jobs -1] [--executor joblib|ray]
+                 [--max-attempts 10] [--seed 0]
+                 [--config '{"n_samples": 5}'] [--label NAME] [--plots docs/img]
+    pik-bench summary results/*.jsonl [--plots docs/img] [--markdown docs/results-table.md]
+                      [--runs 25] [--first-seed 8]
+    pik-bench agents
+
+``vt`` appends one JSON line per finished run to ``--out`` and, started again, skips the runs
+already there (an interrupted benchmark resumes). Then it prints the summary table.
+"""
+
+from __future__ import annotations
+
+import warnings
+from pathlib import Path
+from typing import Annotated
+
+import typer
+from rich.console import Console
+
+from pik_kernel.bench.errors import BenchmarkError
+from pik_kernel.bench.executors import EXECUTORS
+from pik_kernel.bench.registry import AGENTS, agent_factory
+from pik_kernel.bench.runner import run_benchmark
+from pik_kernel.bench.store import read_results
+from pik_kernel.bench.summary import summarise
+
+app = typer.Typer(add_completion=False, no_args_is_help=True,
+                  help="Run the Virtual Tools benchmark (AUCCESS) and summarise results.")
+_out = Console(highlight=False)
+if not _out.is_terminal:  # piped or logged: the summary table needs ~110 columns
+    _out = Console(highlight=False, width=max(_out.width, 140))
+_err = Console(stderr=True, highlight=False, soft_wrap=True)
+
+
+def _fail(message: str) -> typer.Exit:
+    _err.print(f"Error: {message}", markup=False)
+    return typer.Exit(code=1)
+
+
+def _show_warning(message, category, filename, lineno, file=None, line=None) -> None:  # noqa: ANN001
+    _err.print(f"Warning: {message}", markup=False)
+
+
+def _load(files: list[Path]) -> list[dict]:
+    missing = [str(f) for f in files if not f.is_file()]
+    if missing:
+        raise _fail(f"no such results file: {', '.join(missing)}")
+    records = read_results(files)
+    if not records:
+        raise _fail(f"no results in {', '.join(str(f) for f in files)}")
+    return records
+
+
+def _report(records: list[dict], max_attempts: int, per_level: bool, plots: Path | None,
+            markdown: Path | None) -> None:
+    summary = summarise(records, max_attempts=max_attempts)
+    if per_level:
+        _out.print(summary.level_table())
+    _out.print(summary.table())
+    if plots is not None:
+        from pik_kernel.bench.plots import write_plots
+
+        for p in write_plots(summary, plots):
+            _out.print(f"wrote {p}")
+    if markdown is not None:
+        markdown.parent.mkdir(parents=True, exist_ok=True)
+        markdown.write_text(summary.to_markdown())
+        _out.print(f"wrote {markdown}")
+
+
+@app.command("vt")
+def vt(
+    agent: Annotated[str, typer.Option("--agent", "-a", help=f"One of: {', '.join(AGENTS)}.")],
+    runs: Annotated[int, typer.Option(help="Runs per level.", min=1)] = 10,
+    levels: Annotated[str | None, typer.Option(
+        help="Comma-separated level names or puzzle files (.json, the project's or the "
+             "Virtual Tools format; default: the 20 original levels).")] = None,
+    out: Annotated[Path | None, typer.Option(
+        help="JSON Lines results file (default results/vt-<label>.jsonl).")] = None,
+    jobs: Annotated[int, typer.Option(help="Parallel workers (-1 = all cores).")] = -1,
+    executor: Annotated[str, typer.Option(help="joblib (this machine) or ray (a cluster).")]
+        = "joblib",
+    max_attempts: Annotated[int, typer.Option(help="Attempts per run.", min=1)] = 10,
+    seed: Annotated[int, typer.Option(help="Seed of run 0; run r uses seed + r.")] = 0,
+    config: Annotated[str | None, typer.Option(
+        help="Agent config overrides: a JSON object or @file.json.")] = None,
+    label: Annotated[str | None, typer.Option(
+        help="The agent's name in the results (default: --agent).")] = None,
+    ray_address: Annotated[str | None, typer.Option(
+        help="Ray cluster address (default: RAY_ADDRESS, 'auto', else a local Ray).")] = None,
+    progress: Annotated[bool, typer.Option(help="Show a progress bar.")] = True,
+    per_level: Annotated[bool, typer.Option(help="Also print the per-level table.")] = True,
+    plots: Annotated[Path | None, typer.Option(help="Write the plots into this folder.")] = None,
+) -> None:
+    r"""Run an agent on the Virtual Tools levels, then print the summary."""
+    name = label or agent
+    out = out or Path("results") / f"vt-{name}.jsonl"
+    try:
+        with warnings.catch_warnings():
+            warnings.showwarning = _show_warning
+            records = run_benchmark(agent, levels, runs, out, max_attempts=max_attempts,
+                                    n_jobs=jobs, executor=executor, seed0=seed,
+                                    progress=progress, agent_config=config, label=label,
+                                    ray_address=ray_address)
+            _out.print(f"{len(records)} runs in {out}")
+            _report(records, max_attempts, per_level, plots, None)
+    except BenchmarkError as err:
+        raise _fail(str(err)) from None
+
+
+@app.command("summary")
+def summary(
+    files: Annotated[list[Path], typer.Argument(help="Results files (JSON Lines).")],
+    plots: Annotated[Path | None, typer.Option(help="Write the plots into this folder.")] = None,
+    markdown: Annotated[Path | None, typer.Option(help="Also write the tables as Markdown.")]
+        = None,
+    max_attempts: Annotated[int, typer.Option(help="K of the AUCCESS.", min=1)] = 10,
+    per_level: Annotated[bool, typer.Option(help="Also print the per-level table.")] = True,
+    runs: Annotated[int | None, typer.Option(
+        help="Only runs with seed < RUNS (compare files with different run counts on the "
+             "same seeds).", min=1)] = None,
+    first_seed: Annotated[int, typer.Option(
+        help="Only runs with seed >= FIRST_SEED (e.g. seeds a probe did not see).", min=0)] = 0,
+) -> None:
+    r"""Print the combined summary of several results files (and write the plots)."""
+    with warnings.catch_warnings():
+        warnings.showwarning = _show_warning
+        results = _load(files)
+        results = [r for r in results if int(r["seed"]) >= first_seed
+                   and (runs is None or int(r["seed"]) < runs)]
+        _report(results, max_attempts, per_level, plots, markdown)
+
+
+@app.command("agents")
+def agents() -> None:
+    r"""List the agent names and whether each can be built here."""
+    for name in AGENTS:
+        try:
+            f = agent_factory(name)
+            status = f"{getattr(f, '__module__', '?')}.{getattr(f, '__qualname__', f)}"
+        except BenchmarkError as err:
+            status = f"not available ({err.__cause__!r})" if err.__cause__ else str(err)
+        _out.print(f"{name:12s} {status}", markup=False)
+    _out.print(f"executors: {', '.join(EXECUTORS)}")
+
+
+if __name__ == "__main__":  # pragma: no cover
+    app()

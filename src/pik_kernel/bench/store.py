@@ -1,0 +1,210 @@
+r"""The results file: JSON Lines, one record per run, appended safely and read leniently.
+
+A record is one run's :meth:`Episode.to_dict` plus the runner's fields (``label``,
+``agent_key``, ``config``, ``settings``, ``wall_time``, ``finished_at``, ``host``, ``format``).
+:class:`Appender` writes each record as one line, flushed and fsynced, holding the file's lock;
+:func:`read_results` skips unreadable lines (a truncated last line after a crash) with a
+:class:`ResultsFileWarning`, and reads ``.gz`` files (the archives in ``docs/results/``).
+
+An attempt's action is read with :func:`attempt_action`, which accepts both record formats:
+the generic ``"action": {...}`` and the older top-level ``tool``, ``x``, ``y``.
+"""
+
+from __future__ import annotations
+
+import gzip
+import json
+import os
+import warnings
+from collections.abc import Iterable, Mapping
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from pik_kernel.bench.errors import BenchmarkError, ResultsFileWarning
+
+RECORD_FORMAT = "pik-bench/1"
+LEGACY_ACTION_FIELDS = ("tool", "x", "y")
+
+
+def json_default(obj: Any) -> Any:
+    r"""``json.dumps``'s ``default``: numpy scalars and arrays, paths and sets as plain data.
+
+    Args:
+        obj: a value JSON cannot encode.
+
+    Returns:
+        Its plain-data form (``repr`` for anything else).
+    """
+    if isinstance(obj, np.generic):
+        return obj.item()
+    if isinstance(obj, np.ndarray):
+        return obj.tolist()
+    if isinstance(obj, (Path, set, frozenset)):
+        return str(obj) if isinstance(obj, Path) else sorted(obj, key=repr)
+    return repr(obj)
+
+
+def record_key(record: Mapping[str, Any]) -> tuple[str, str, int]:
+    r"""The identity of a result record: ``(label, puzzle, seed)``.
+
+    Args:
+        record: a result record (``label`` falls back to ``agent``).
+
+    Returns:
+        ``(label, puzzle, seed)``.
+
+    Raises:
+        KeyError: the record lacks ``agent``, ``puzzle`` or ``seed``.
+    """
+    return (str(record.get("label") or record["agent"]), str(record["puzzle"]),
+            int(record["seed"]))
+
+
+def _parse_lines(data: bytes, source: str) -> list[dict]:
+    records: list[dict] = []
+    lines = data.split(b"\n")
+    complete = data.endswith(b"\n")
+    for i, raw in enumerate(lines, 1):
+        if not raw.strip():
+            continue
+        last = i == len(lines) and not complete
+        try:
+            rec = json.loads(raw)
+            if not isinstance(rec, dict):
+                raise ValueError("not a JSON object")
+            record_key(rec)
+        except (ValueError, KeyError, TypeError) as err:
+            what = ("truncated last line (a run cut short while being written; it will be run "
+                    "again)" if last else f"unreadable line ({err})")
+            warnings.warn(f"{source}:{i}: {what}; ignored", ResultsFileWarning, stacklevel=3)
+            continue
+        records.append(rec)
+    return records
+
+
+def read_results(paths: str | Path | Iterable[str | Path]) -> list[dict]:
+    r"""Result records from one or more JSON Lines files.
+
+    Unreadable lines (a truncated last line after a crash, say) are skipped with a
+    :class:`ResultsFileWarning`. Files ending in ``.gz`` are read gzip-compressed (the archived
+    results in ``docs/results/``).
+
+    Args:
+        paths: a file or several.
+
+    Returns:
+        The records in file order (duplicates are kept; :func:`summarise` drops them).
+
+    Raises:
+        FileNotFoundError: a file does not exist.
+    """
+    if isinstance(paths, (str, Path)):
+        paths = [paths]
+    out: list[dict] = []
+    for p in paths:
+        p = Path(p)
+        data = p.read_bytes()
+        out += _parse_lines(gzip.decompress(data) if p.suffix == ".gz" else data, str(p))
+    return out
+
+
+def repair_tail(path: Path, quiet: bool = False) -> None:
+    r"""Make ``path`` end with a newline before appending: cut a truncated last line off.
+
+    A last line that is a complete record lacking its newline gets the newline.
+
+    Args:
+        path: a results file (nothing happens if it is missing or empty).
+        quiet: do not warn of the removed line.
+    """
+    if not path.exists() or path.stat().st_size == 0:
+        return
+    data = path.read_bytes()
+    if data.endswith(b"\n"):
+        return
+    cut = data.rfind(b"\n") + 1
+    tail = data[cut:]
+    try:
+        json.loads(tail)
+    except ValueError:
+        if not quiet:
+            warnings.warn(f"{path}: truncated last line ({len(tail)} bytes) removed; that run "
+                          "will be run again", ResultsFileWarning, stacklevel=3)
+        with path.open("r+b") as f:
+            f.truncate(cut)
+            f.flush()
+            os.fsync(f.fileno())
+        return
+    with path.open("ab") as f:  # a complete record lacking its newline
+        f.write(b"\n")
+        f.flush()
+        os.fsync(f.fileno())
+
+
+class Appender:
+    r"""Append records to a JSON Lines file, each flushed and fsynced at once.
+
+    The file is locked (``flock``, where available) while open, so two benchmarks cannot write
+    to it at once.
+
+    Args:
+        path: the results file (created with its folder if missing).
+
+    Raises:
+        BenchmarkError: another process holds the file's lock.
+    """
+
+    def __init__(self, path: Path) -> None:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        self.path = path
+        self._f = path.open("a", encoding="utf-8")
+        try:
+            import fcntl
+        except ImportError:  # pragma: no cover - not POSIX: no lock
+            return
+        try:
+            fcntl.flock(self._f.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            self._f.close()
+            raise BenchmarkError(f"{path} is being written by another benchmark (it holds the "
+                                 "file's lock); wait for it to end or use another --out") from None
+
+    def repair(self) -> None:
+        r"""Cut a truncated last line off before the first append."""
+        repair_tail(self.path, quiet=True)  # read_results has warned
+
+    def write(self, record: Mapping[str, Any]) -> None:
+        r"""Append ``record`` as one JSON line, flushed and fsynced."""
+        self._f.write(json.dumps(record, default=json_default, separators=(",", ":")) + "\n")
+        self._f.flush()
+        os.fsync(self._f.fileno())
+
+    def close(self) -> None:
+        r"""Close the file (and release its lock)."""
+        self._f.close()
+
+
+def attempt_action(attempt: Mapping[str, Any]) -> dict[str, Any]:
+    r"""The action of one attempt of a record, in either record format.
+
+    Args:
+        attempt: an element of a record's ``attempts``: either with ``"action": {...}`` (e.g.
+            ``{"tool": "obj1", "x": 98.2, "y": 548.7}``) or, as in the older records of the
+            archives, with top-level ``tool``, ``x`` and ``y``.
+
+    Returns:
+        The action as a new dict (``{"tool": ..., "x": ..., "y": ...}`` for Virtual Tools).
+
+    Raises:
+        KeyError: the attempt holds no action.
+    """
+    action = attempt.get("action")
+    if isinstance(action, Mapping):
+        return dict(action)
+    missing = [k for k in LEGACY_ACTION_FIELDS if k not in attempt]
+    if action is not None or missing:
+        raise KeyError(f"attempt holds no action (neither 'action' nor {', '.join(missing)}): "
+                       f"{dict(attempt)!r}")
+    return {k: attempt[k] for k in LEGACY_ACTION_FIELDS}
