@@ -7,6 +7,7 @@ import json
 import math
 import sys
 import warnings
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -42,6 +43,15 @@ from puzzles.families.vt.library import ORIGINAL_LEVELS
 
 runner = CliRunner()
 LOG11 = math.log(11)
+RESULTS = Path(__file__).resolve().parents[1] / "docs" / "results"
+
+
+@pytest.fixture(scope="module")
+def archives() -> list[Path]:
+    r"""The archived results files of docs/results/ (not probes/)."""
+    files = sorted(RESULTS.glob("*.jsonl.gz"))
+    assert files, f"no archives in {RESULTS}"
+    return files
 
 
 # ---------------------------------------------------------------------------------------------
@@ -504,3 +514,124 @@ def test_resuming_with_other_agent_defaults_is_refused(tmp_path, monkeypatch):
     with pytest.raises(BenchmarkError, match=r"other agent settings \(differing: depth\)"):
         run_benchmark("configured", ["Basic"], 2, out, n_jobs=1, progress=False)
     assert len(lines(out)) == 1  # nothing lost, nothing mixed in
+
+
+# ---------------------------------------------------------------------------------------------
+# Record formats, level files, worker counts, old import paths
+
+
+def test_attempt_action_reads_old_and_new_records(tmp_path):
+    from pik_kernel.bench.store import attempt_action
+
+    old = {"agent": "a", "puzzle": "Basic", "seed": 0, "attempts": [
+        {"tool": "obj1", "x": 98.2, "y": 548.7, "solved": False, "score": 0.1,
+         "decision_time": 0.5}]}
+    new = {"agent": "a", "puzzle": "Basic", "seed": 1, "attempts": [
+        {"action": {"tool": "obj1", "x": 98.2, "y": 548.7}, "solved": False, "score": 0.1,
+         "decision_time": 0.5}]}
+    path = tmp_path / "r.jsonl"
+    path.write_text(json.dumps(old) + "\n" + json.dumps(new) + "\n")
+    a, b = read_results(path)
+    assert attempt_action(a["attempts"][0]) == attempt_action(b["attempts"][0]) == \
+        {"tool": "obj1", "x": 98.2, "y": 548.7}
+    assert summarise([a, b], n_boot=0).row("a").n_levels == 1
+    with pytest.raises(KeyError, match="no action"):
+        attempt_action({"solved": True})
+
+
+def test_archived_records_have_an_action(archives):
+    from pik_kernel.bench.store import attempt_action
+
+    rec = read_results(archives[0])[0]
+    action = attempt_action(rec["attempts"][0])
+    assert set(action) == {"tool", "x", "y"} and isinstance(action["x"], float)
+
+
+def test_levels_from_puzzle_files(fake, tmp_path):
+    from puzzles.families.vt.format import write_vt_level
+    from puzzles.families.vt.library import load_puzzle_spec
+    from puzzles.spec import save_spec
+
+    mine = tmp_path / "mine.json"
+    save_spec(load_puzzle_spec("Gap").model_copy(update={"name": "MyGap"}), mine)
+    vt_file = tmp_path / "VTBasic.json"  # a Virtual Tools level file is named by its file
+    write_vt_level(load_puzzle_spec("Basic"), vt_file)
+    assert bench.level_sources(f"Basic,{mine},{vt_file}") == {
+        "Basic": "Basic", "MyGap": str(mine.resolve()), "VTBasic": str(vt_file.resolve())}
+    assert bench.load_level(str(mine)).name == "MyGap"
+    out = tmp_path / "r.jsonl"
+    recs = run_benchmark(fake, ["Basic", str(mine), str(vt_file)], 2, out, n_jobs=1,
+                         progress=False)
+    assert sorted(keys(out)) == sorted(("fake", lvl, s) for lvl in ("Basic", "MyGap", "VTBasic")
+                                       for s in range(2))
+    by = {r["puzzle"]: r for r in recs}
+    assert by["MyGap"]["puzzle_file"] == str(mine.resolve()) and "puzzle_file" not in by["Basic"]
+    assert all(r["attempts_to_solve"] == fake_solve_at(r["puzzle"], r["seed"], 10) for r in recs)
+    bad = tmp_path / "bad.json"
+    bad.write_text("{}")
+    with pytest.raises(BenchmarkError, match="cannot read level file"):
+        bench.resolve_levels([str(bad)])
+    with pytest.raises(BenchmarkError, match="no such file"):
+        bench.resolve_levels([str(tmp_path / "missing.json")])
+    other = tmp_path / "other.json"
+    save_spec(load_puzzle_spec("Unbox").model_copy(update={"name": "MyGap"}), other)
+    with pytest.raises(BenchmarkError, match="two different levels are named 'MyGap'"):
+        bench.resolve_levels([str(mine), str(other)])
+    res = runner.invoke(app, ["vt", "--agent", "fake", "--runs", "1", "--levels", str(bad),
+                              "--out", str(tmp_path / "x.jsonl")])
+    assert res.exit_code == 1 and "cannot read level file" in res.output
+
+
+def test_zero_jobs_is_a_one_line_error(fake, tmp_path):
+    out = tmp_path / "r.jsonl"
+    with pytest.raises(BenchmarkError, match="not 0"):
+        run_benchmark(fake, ["Basic"], 1, out, n_jobs=0)
+    res = runner.invoke(app, ["vt", "--agent", "fake", "--runs", "1", "--levels", "Basic",
+                              "--jobs", "0", "--out", str(out)])
+    assert res.exit_code == 1 and "Traceback" not in res.output
+    assert res.output.strip().splitlines() == [
+        "Error: --jobs (n_jobs) must be a number of workers (1 or more) or negative (-1 = all "
+        "cores), not 0"]
+    assert not out.exists()
+
+
+@pytest.mark.parametrize("old, new", [("pik_kernel.benchmark", "pik_kernel.bench"),
+                                      ("pik_kernel.cli", "pik_kernel.bench.cli"),
+                                      ("pik_kernel.plots", "pik_kernel.bench.plots")])
+def test_old_import_paths_are_deprecated_aliases(old, new):
+    import importlib
+
+    sys.modules.pop(old, None)
+    with pytest.warns(DeprecationWarning, match=f"{old} is deprecated"):
+        module = importlib.import_module(old)
+    assert module is importlib.import_module(new)
+    if old == "pik_kernel.benchmark":
+        for name in ("run_benchmark", "read_results", "summarise", "make_agent", "AGENTS",
+                     "BenchmarkError", "ResultsFileWarning", "Summary", "resolve_levels",
+                     "agent_factory", "build_agent", "RECORD_FORMAT"):
+            assert hasattr(module, name), name
+
+
+def test_manifest_matches_the_archives(archives):
+    import shlex
+
+    from pik_kernel.bench.manifest import describe_records, load_manifest
+
+    manifest = load_manifest()
+    by_file = {e.file: e for e in manifest.values()}
+    assert len(by_file) == len(manifest)  # one entry per file
+    assert sorted(by_file) == sorted(p.name for p in archives)  # and vice versa
+    for path in archives:
+        entry, facts = by_file[path.name], describe_records(read_results(path))
+        assert (entry.label, entry.agent, entry.config, entry.runs, entry.seeds) == (
+            facts["label"], facts["agent"], facts["config"], facts["runs"], facts["seeds"]), path
+        assert entry.agent in AGENTS and entry.commit and entry.note.endswith(".")
+        # the command makes this file: same agent, runs and label, --out is its source
+        words = shlex.split(entry.command)
+        assert words[:2] == ["pik-bench", "vt"], entry.command
+        opts = {w: (words[i + 1] if i + 1 < len(words) and not words[i + 1].startswith("--")
+                    else True) for i, w in enumerate(words) if w.startswith("--")}
+        assert opts["--agent"] == entry.agent and int(opts["--runs"]) == entry.runs
+        assert opts.get("--label", entry.agent) == entry.label
+        assert Path(opts["--out"]).name + ".gz" == entry.file
+        json.loads(opts.get("--config", "{}"))
