@@ -6,14 +6,7 @@ appends each finished run to a JSON Lines file the moment it ends (:mod:`pik_ker
 one line per run, written by the parent process, flushed and fsynced. Started again on the same
 file it skips the ``(label, puzzle, seed)`` triples already there, so an interrupted benchmark
 resumes and loses nothing; a last line cut short by a crash is ignored with a warning (and that
-run is done again).
-
-Example::
-
-    from pik_kernel.bench import run_benchmark, summarise
-
-    records = run_benchmark("random", ["Basic", "Gap"], runs=20, out_path="results/vt-random.jsonl")
-    print(summarise(records).to_markdown())
+run is done again). An example is in :mod:`pik_kernel.bench`.
 """
 
 from __future__ import annotations
