@@ -30,6 +30,7 @@ from pik_kernel.bench.levels import (
     load_level,
     resolve_levels,
 )
+from pik_kernel.bench.manifest import ArchiveEntry, load_manifest
 from pik_kernel.bench.registry import (
     AGENTS,
     agent_factory,
@@ -44,10 +45,10 @@ from pik_kernel.bench.summary import AgentStats, LevelStats, Summary, summarise
 from pik_kernel.bench.tables import TABLE_REFERENCES
 
 __all__ = [
-    "AGENTS", "DEFAULT_MAX_ATTEMPTS", "EXECUTORS", "RAY_MISSING", "RECORD_FORMAT",
+    "AGENTS", "ArchiveEntry", "DEFAULT_MAX_ATTEMPTS", "EXECUTORS", "RAY_MISSING", "RECORD_FORMAT",
     "TABLE_REFERENCES", "AgentStats", "BenchmarkError", "LevelStats", "ResultsFileWarning",
     "RunTask", "Summary", "agent_factory", "agent_settings", "attempt_action", "build_agent",
-    "family_max_attempts", "level_order", "level_sources", "load_level", "make_agent",
-    "parse_config", "read_results", "record_key", "resolve_levels", "run_benchmark", "run_one",
-    "summarise",
+    "family_max_attempts", "level_order", "level_sources", "load_level", "load_manifest",
+    "make_agent", "parse_config", "read_results", "record_key", "resolve_levels", "run_benchmark",
+    "run_one", "summarise",
 ]
