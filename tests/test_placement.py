@@ -10,7 +10,7 @@ from hypothesis import strategies as st
 from pik_kernel.action_space import VTActionSpace
 from puzzles import Action
 from puzzles.families.vt.library import load_puzzle
-from puzzles.families.vt.placement import snap_vertical
+from puzzles.snap import snap_vertical
 from puzzles.families.vt.priors import ObjectPrior
 
 

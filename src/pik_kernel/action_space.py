@@ -1,19 +1,21 @@
-r"""Action spaces: how puzzle actions become GP inputs, and where candidate actions come from.
+r"""A puzzle's action space as tensors: the thin adapter between puzzles and BoTorch.
 
-Bayesian optimisation works on tensors, a puzzle on actions. An :class:`ActionSpace` is the
-seam between the two: it encodes actions as rows of an ``n x d`` tensor, decodes rows back,
-says which columns are categorical (for mixed-variable GPs such as botorch's
-``MixedSingleTaskGP``) and draws quasi-random candidate actions for the acquisition function.
+Bayesian optimisation works on tensors, a puzzle on actions. :class:`TensorActionSpace` wraps
+a puzzle's :class:`~puzzles.actions.ActionSpace` (numpy) and gives what BoTorch needs:
 
-:class:`VTActionSpace` fills the seam for Virtual Tools: a row is
-``[x / width, y / height, tool_index]`` (``d = 3``; column 2 is categorical). A PHYRE action
-space would subclass :class:`ActionSpace` the same way with three continuous columns
-``[x, y, radius]`` in ``[0, 1]`` and ``cat_dims = []``.
+* :meth:`~TensorActionSpace.encode` / :meth:`~TensorActionSpace.decode` between actions and
+  ``n x d`` double tensors of the unit encoding;
+* :meth:`~TensorActionSpace.bounds`, the ``2 x d`` tensor ``optimize_acqf`` takes, and
+  :attr:`~TensorActionSpace.cat_dims` for ``MixedSingleTaskGP`` / ``optimize_acqf_mixed``;
+* :meth:`~TensorActionSpace.sobol_candidates`, quasi-random candidate actions from torch's
+  scrambled Sobol sequence, illegal ones snapped or dropped.
+
+For Virtual Tools a row is ``[x / width, y / height, tool_index]`` (``d = 3``, column 2
+categorical); a PHYRE ball would be ``[x, y, radius]`` in ``[0, 1]`` with ``cat_dims = []``.
 """
 
 from __future__ import annotations
 
-from abc import ABC, abstractmethod
 from collections.abc import Sequence
 from typing import Any
 
@@ -22,96 +24,87 @@ import torch
 from torch import Tensor
 from torch.quasirandom import SobolEngine
 
-from puzzles import Action, Puzzle
-from puzzles.families.vt.placement import snap_vertical
+from puzzles.actions import ActionSpace as _PuzzleActionSpace
+from puzzles.puzzle import Puzzle
 
-__all__ = ["ActionSpace", "VTActionSpace"]
+__all__ = ["ActionSpace", "TensorActionSpace", "VTActionSpace"]
 
 
-class ActionSpace(ABC):
+class TensorActionSpace:
     r"""Encoding of a puzzle's actions as ``n x d`` tensors, and quasi-random candidates.
 
+    Args:
+        space: a puzzle (its :attr:`~puzzles.puzzle.Puzzle.action_space` is used) or an
+            action space.
+
     Attributes:
+        space: the wrapped :class:`~puzzles.actions.ActionSpace`.
         dim: ``d``, the number of columns of an encoded action.
-        cat_dims: Indices of the categorical columns (integer-valued codes); every other column
+        cat_dims: indices of the categorical columns (integer-valued codes); every other column
             is continuous in ``[0, 1]``.
-        dtype: The dtype of encoded tensors (double, as botorch prefers).
+        dtype: the dtype of encoded tensors (double, as BoTorch prefers).
     """
 
-    dim: int
-    cat_dims: list[int]
     dtype: torch.dtype = torch.double
 
-    @abstractmethod
-    def encode(self, actions: Sequence[Any]) -> Tensor:
-        r"""Encode actions.
+    def __init__(self, space: Puzzle | _PuzzleActionSpace) -> None:
+        self.space = space.action_space if isinstance(space, Puzzle) else space
+        self.puzzle = self.space.puzzle
+        self.dim = self.space.dim
+        self.cat_dims = list(self.space.cat_dims)
 
-        Args:
-            actions: ``n`` actions (anything the puzzle accepts).
+    def __repr__(self) -> str:
+        return f"TensorActionSpace({self.space!r})"
 
-        Returns:
-            An ``n x d`` tensor.
-        """
-
-    @abstractmethod
-    def decode(self, X: Tensor) -> list[Any]:
-        r"""Decode rows back into actions.
-
-        Args:
-            X: An ``n x d`` tensor (or a single ``d`` row).
-
-        Returns:
-            ``n`` actions.
-        """
-
-    @abstractmethod
-    def legal_mask(self, actions: Sequence[Any]) -> np.ndarray:
-        r"""Boolean array: which of ``actions`` are legal."""
-
-    def snap(self, actions: Sequence[Any], max_shift: float) -> list[Any | None]:
-        r"""Move illegal actions to a nearby legal one where the space knows how.
-
-        Args:
-            actions: ``n`` actions.
-            max_shift: How far an action may move (the space's units).
-
-        Returns:
-            ``n`` entries: the action if legal, else a legal replacement or ``None``. The base
-            class, and any space with ``max_shift <= 0``, only drops illegal actions.
-        """
-        mask = self.legal_mask(actions)
-        return [a if ok else None for a, ok in zip(actions, mask, strict=True)]
-
-    @abstractmethod
-    def _sobol_to_actions(self, U: Tensor) -> list[Any]:
-        r"""Map ``n x sobol_dim`` points of the unit cube to actions."""
-
-    @property
-    @abstractmethod
-    def sobol_dim(self) -> int:
-        r"""Dimension of the unit cube that :meth:`sobol_candidates` draws from."""
+    def __getattr__(self, name: str) -> Any:
+        # Everything else (categories, lower, upper, split, join, ...) is the wrapped space's.
+        if name == "space":
+            raise AttributeError(name)
+        return getattr(self.space, name)
 
     @property
     def cont_dims(self) -> list[int]:
         r"""Indices of the continuous columns."""
-        return [i for i in range(self.dim) if i not in self.cat_dims]
+        return self.space.cont_dims
+
+    def bounds(self) -> Tensor:
+        r"""``2 x d`` bounds of the encoding, as BoTorch's ``optimize_acqf`` takes them."""
+        return torch.tensor(self.space.bounds(), dtype=self.dtype)
+
+    def encode(self, actions: Sequence[Any]) -> Tensor:
+        r"""``n x d`` encoding of ``n`` actions (anything the space accepts)."""
+        if len(actions) == 0:
+            return torch.zeros(0, self.dim, dtype=self.dtype)
+        return torch.tensor(self.space.to_unit(actions), dtype=self.dtype)
 
     def encode_one(self, action: Any) -> Tensor:
         r"""Encode one action as a ``d`` row."""
         return self.encode([action])[0]
+
+    def decode(self, X: Tensor) -> list[Any]:
+        r"""Actions of an ``n x d`` tensor (or a single ``d`` row)."""
+        return self.space.from_unit(X.detach().reshape(-1, self.dim).cpu().double().numpy())
+
+    def legal_mask(self, actions: Sequence[Any]) -> np.ndarray:
+        r"""Boolean array: which of ``actions`` are legal (fast check)."""
+        return self.space.legal_mask(actions)
+
+    def snap(self, actions: Sequence[Any], max_shift: float) -> list[Any | None]:
+        r"""Each action if legal, else a legal one nearby (the space's rule) or ``None``."""
+        return self.space.snap(actions, max_shift)
 
     def sobol_candidates(self, n: int, seed: int = 0, legal_only: bool = True,
                          skip: int = 0, snap: float = 0.0) -> tuple[list[Any], Tensor]:
         r"""Quasi-random candidate actions from a scrambled Sobol sequence.
 
         Args:
-            n: Number of points *drawn*. With ``legal_only`` the illegal ones are dropped, so
+            n: number of points *drawn*. With ``legal_only`` the illegal ones are dropped, so
                 fewer than ``n`` candidates may be returned.
-            seed: Seed of the Sobol scrambling.
-            legal_only: Drop illegal candidates (default True).
-            skip: Fast-forward the sequence by this many points first (to draw a fresh,
+            seed: seed of the Sobol scrambling.
+            legal_only: drop illegal candidates (default True).
+            skip: fast-forward the sequence by this many points first (to draw a fresh,
                 non-overlapping set from the same scrambled sequence).
-            snap: With ``legal_only``, move illegal points by up to this much to a legal one
+            snap: with ``legal_only``, move illegal points by up to this much to a legal one
                 (:meth:`snap`) instead of dropping them; 0 drops them.
 
         Returns:
@@ -119,80 +112,18 @@ class ActionSpace(ABC):
         """
         if n < 1:
             raise ValueError(f"n must be positive, got {n!r}")
-        engine = SobolEngine(self.sobol_dim, scramble=True, seed=int(seed))
+        engine = SobolEngine(self.space.cube_dim, scramble=True, seed=int(seed))
         if skip:
             engine.fast_forward(int(skip))
-        U = engine.draw(int(n), dtype=torch.double)
-        actions = self._sobol_to_actions(U)
+        actions = self.space.from_cube(engine.draw(int(n), dtype=torch.double).numpy())
         if legal_only:
             actions = [a for a in self.snap(actions, snap) if a is not None]
-        X = self.encode(actions) if actions else torch.zeros(0, self.dim, dtype=self.dtype)
-        return actions, X
+        return actions, self.encode(actions)
 
 
-class VTActionSpace(ActionSpace):
-    r"""Virtual Tools actions ``(tool, x, y)`` as rows ``[x / width, y / height, tool_index]``.
+ActionSpace = TensorActionSpace
+"""Deprecated name of :class:`TensorActionSpace` (kept for one release)."""
 
-    Column 2 is categorical: the tool's index in ``puzzle.tool_names``. Sobol candidates use a
-    three-dimensional scrambled Sobol sequence: the first two coordinates are the position in
-    the world and the third, cut into ``len(tool_names)`` equal intervals, is the tool (so tools
-    are stratified like positions).
-
-    Args:
-        puzzle: The puzzle whose actions are encoded.
-    """
-
-    dim = 3
-    cat_dims = [2]
-
-    def __init__(self, puzzle: Puzzle) -> None:
-        self.puzzle = puzzle
-        self.tools = list(puzzle.tool_names)
-        self.width = float(puzzle.width)
-        self.height = float(puzzle.height)
-
-    def __repr__(self) -> str:
-        return f"VTActionSpace({self.puzzle.name!r}, tools={self.tools})"
-
-    @property
-    def sobol_dim(self) -> int:
-        return 3
-
-    @property
-    def num_tools(self) -> int:
-        return len(self.tools)
-
-    def encode(self, actions: Sequence[Any]) -> Tensor:
-        rows = []
-        for action in actions:
-            a = Action.coerce(action)
-            if a.tool not in self.tools:
-                raise ValueError(f"unknown tool {a.tool!r}; tools are {self.tools}")
-            rows.append((a.x / self.width, a.y / self.height, float(self.tools.index(a.tool))))
-        if not rows:
-            return torch.zeros(0, self.dim, dtype=self.dtype)
-        return torch.tensor(rows, dtype=self.dtype)
-
-    def decode(self, X: Tensor) -> list[Action]:
-        X = X.detach().reshape(-1, self.dim).cpu().double().numpy()
-        out = []
-        for x, y, k in X:
-            tool = self.tools[int(np.clip(round(float(k)), 0, self.num_tools - 1))]
-            out.append(Action(tool, float(x) * self.width, float(y) * self.height))
-        return out
-
-    def legal_mask(self, actions: Sequence[Any]) -> np.ndarray:
-        if len(actions) == 0:
-            return np.zeros(0, dtype=bool)
-        return self.puzzle.legal_mask(actions)
-
-    def snap(self, actions: Sequence[Any], max_shift: float) -> list[Action | None]:
-        r"""Illegal placements move vertically onto the nearest surface
-        (:func:`puzzles.families.vt.placement.snap_vertical`, ``max_shift`` in px; 0 drops them)."""
-        return snap_vertical(self.puzzle, actions, max_shift=max_shift)
-
-    def _sobol_to_actions(self, U: Tensor) -> list[Action]:
-        U = U.numpy()
-        k = np.minimum((U[:, 2] * self.num_tools).astype(int), self.num_tools - 1)
-        return [Action(self.tools[t], float(u[0]) * self.width, float(u[1]) * self.height)
-                for u, t in zip(U, k, strict=True)]
+VTActionSpace = TensorActionSpace
+"""Deprecated name of :class:`TensorActionSpace` (kept for one release): ``VTActionSpace(puzzle)``
+still wraps the puzzle's tool-placement space."""

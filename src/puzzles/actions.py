@@ -16,8 +16,9 @@ An :class:`ActionSpace` is the one place that knows what an action of a puzzle i
 
 :class:`ToolPlacementSpace` is the space of puzzles whose spec lists tools (the project's
 format): an action is an :class:`Action` ``(tool, x, y)``, encoded as
-``[x / width, y / height, tool_index]``. A family may subclass it (Virtual Tools adds snapping
-onto surfaces) or define a space of its own (a ball of chosen position and radius).
+``[x / width, y / height, tool_index]``, and an illegal placement may snap vertically onto the
+nearest surface (:func:`puzzles.snap.snap_vertical`). A family may subclass it or define a space
+of its own (a ball of chosen position and radius).
 """
 
 from __future__ import annotations
@@ -33,7 +34,8 @@ if TYPE_CHECKING:
     from puzzles.puzzle import Puzzle
     from puzzles.spec import PuzzleSpec
 
-__all__ = ["Action", "ActionError", "ActionSpace", "Placement", "ToolPlacementSpace"]
+__all__ = ["Action", "ActionError", "ActionSpace", "Placement", "ToolPlacementSpace",
+           "UniformPrior"]
 
 
 class ActionError(ValueError):
@@ -129,6 +131,40 @@ class ActionSpace(ABC):
         r"""``n`` actions drawn uniformly over the space (legal or not)."""
         return self.from_cube(rng.random((n, self.cube_dim)))
 
+    def sample_legal(self, rng: np.random.Generator, max_tries: int = 10_000) -> Any:
+        r"""One uniformly random legal action: a uniform category, then uniform continuous
+        values; illegal draws are redrawn (checked in growing batches, the first legal one
+        confirmed exactly).
+
+        Raises:
+            RuntimeError: no legal action in ``max_tries`` draws.
+        """
+        k = len(self.categories)
+        for n in _batch_sizes(max_tries):
+            cats = rng.integers(k, size=n)
+            values = rng.uniform(self.lower, self.upper, size=(n, len(self.lower)))
+            action = self.first_legal(cats, values)
+            if action is not None:
+                return action
+        raise RuntimeError(f"no legal action found for {self.puzzle.name!r}")
+
+    def first_legal(self, categories: Sequence[int], values: np.ndarray,
+                    snap: float = 0.0) -> Any | None:
+        r"""The first exactly legal action among ``join(categories[i], values[i])``, or None.
+
+        Rows outside the bounds are skipped; with ``snap > 0`` an illegal row may first move
+        to a legal action nearby (:meth:`snap`). The fast mask screens the rows and the
+        exact check confirms, so the result is distributed as the first legal row.
+        """
+        inside = self.inside(values)
+        rows = np.flatnonzero(inside)
+        kept = self.snap([self.join(int(categories[i]), values[i]) for i in rows], snap) \
+            if rows.size else []
+        for action in kept:
+            if action is not None and self.is_legal(action):
+                return action
+        return None
+
     # ---- legality ---------------------------------------------------------------------------
     def inside(self, values: np.ndarray) -> np.ndarray:
         r"""Which rows of ``n x c`` continuous values lie strictly inside the bounds."""
@@ -161,6 +197,16 @@ class ActionSpace(ABC):
     def from_record(self, record: dict) -> Any:
         r"""The action stored by :meth:`to_record`."""
         return self.check(record)
+
+
+def _batch_sizes(total: int, first: int = 4, largest: int = 64):
+    """Batch sizes doubling from ``first`` up to ``largest``, adding up to ``total``."""
+    drawn, batch = 0, first
+    while drawn < total:
+        n = min(batch, total - drawn)
+        batch = min(2 * batch, largest)
+        drawn += n
+        yield n
 
 
 @dataclass(frozen=True)
@@ -236,6 +282,13 @@ class ToolPlacementSpace(ActionSpace):
     def placement(self, action: Action, spec: PuzzleSpec | None = None) -> Placement:
         return Placement((spec or self.puzzle.spec).tools[action.tool], action.x, action.y)
 
+    def snap(self, actions: Sequence[Any], max_shift: float) -> list[Action | None]:
+        r"""Illegal placements move up to ``max_shift`` px up or down onto the nearest surface
+        (:func:`puzzles.snap.snap_vertical`; 0 drops them)."""
+        from puzzles.snap import snap_vertical  # snap builds on this module's Action
+
+        return snap_vertical(self.puzzle, actions, max_shift=max_shift)
+
     def to_unit(self, actions: Sequence[Any]) -> np.ndarray:
         rows = []
         for action in actions:
@@ -259,3 +312,54 @@ class ToolPlacementSpace(ActionSpace):
         k = np.minimum((U[:, 2] * n).astype(int), n - 1)
         return [Action(self.categories[t], float(u[0]) * self.width, float(u[1]) * self.height)
                 for u, t in zip(U, k, strict=True)]
+
+
+@dataclass(frozen=True)
+class UniformPrior:
+    r"""The prior of a space one knows nothing about: uniform legal actions.
+
+    It has the interface of :class:`~puzzles.families.vt.priors.ObjectPrior` (``sample``,
+    ``sample_many``, ``sample_batch``, ``centres``), so agents can use either.
+    """
+
+    def fits(self, space: ActionSpace) -> bool:
+        r"""Every space (this prior needs nothing but bounds and legality)."""
+        return True
+
+    def sample(self, puzzle: Puzzle, rng: np.random.Generator, legal_only: bool = True,
+               category: Any = None) -> Any:
+        r"""One uniform action (legal unless ``legal_only`` is False), of ``category`` (a
+        category name) if given."""
+        space = puzzle.action_space
+        if category is None:
+            return space.sample_legal(rng) if legal_only else space.sample(1, rng)[0]
+        k = space.categories.index(category)
+        for n in _batch_sizes(10_000):
+            values = rng.uniform(space.lower, space.upper, size=(n, len(space.lower)))
+            if not legal_only:
+                return space.join(k, values[0])
+            action = space.first_legal([k] * n, values)
+            if action is not None:
+                return action
+        raise RuntimeError(f"no legal action of {category!r} found for {puzzle.name!r}")
+
+    def sample_many(self, puzzle: Puzzle, n: int, rng: np.random.Generator,
+                    legal_only: bool = True) -> list[Any]:
+        r"""``n`` independent samples of :meth:`sample`."""
+        return [self.sample(puzzle, rng, legal_only) for _ in range(n)]
+
+    def sample_batch(self, puzzle: Puzzle, n: int, rng: np.random.Generator) -> list[Any]:
+        r"""Up to ``n`` actions passing the fast legality check, from ``20 n`` draws at most."""
+        space = puzzle.action_space
+        out: list[Any] = []
+        for _ in range(20):
+            drawn = space.sample(2 * (n - len(out)) + 16, rng)
+            out += [a for a, ok in zip(drawn, space.legal_mask(drawn), strict=True) if ok]
+            if len(out) >= n:
+                break
+        return out[:n]
+
+    def centres(self, puzzle: Puzzle) -> np.ndarray:
+        r"""``1 x c``: the middle of the continuous bounds."""
+        space = puzzle.action_space
+        return ((space.lower + space.upper) / 2)[None]

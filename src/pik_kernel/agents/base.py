@@ -1,96 +1,65 @@
-"""What every agent shares: the episode record and the agent protocol.
+r"""What every agent shares: the episode records, the agent protocol and base class.
 
 An agent faces one puzzle, makes at most ``max_attempts`` attempts in the real simulator (an
-illegal action is never simulated and is not an attempt) and stops when solved. Whatever it
+invalid action is never simulated and is not an attempt) and stops when solved. Whatever it
 imagines (noisy mental simulation, effect predictions, GP fits) costs time but no attempts.
+The loop itself is :func:`pik_kernel.episode.run_episode`, the same for every agent: an agent
+only decides the next action and is told the outcome.
 """
 
 from __future__ import annotations
 
-import time
-from dataclasses import asdict, dataclass, field, replace
-from typing import Protocol, runtime_checkable
+import contextlib
+from collections.abc import Iterator
+from typing import Any, Protocol, runtime_checkable
 
-from puzzles import Action, Puzzle
-from puzzles.noise import NoiseParams
+from pik_kernel.agents.mental import mental_noise  # re-exported: its old home
+from pik_kernel.episode import Attempt, Deliberation, Episode, Stopwatch, run_episode
+from puzzles.puzzle import Puzzle
 
-
-@dataclass
-class Attempt:
-    """One real attempt: the action, its outcome and the seconds spent deciding on it."""
-
-    tool: str
-    x: float
-    y: float
-    solved: bool
-    score: float
-    decision_time: float
-
-    @property
-    def action(self) -> Action:
-        return Action(self.tool, self.x, self.y)
-
-
-@dataclass
-class Episode:
-    """An agent's attempts on one puzzle."""
-
-    agent: str
-    puzzle: str
-    seed: int
-    max_attempts: int
-    attempts: list[Attempt] = field(default_factory=list)
-    notes: list[str] = field(default_factory=list)
-
-    @property
-    def solved(self) -> bool:
-        return any(a.solved for a in self.attempts)
-
-    @property
-    def attempts_to_solve(self) -> int | None:
-        """1-based index of the solving attempt, or None."""
-        for i, a in enumerate(self.attempts, 1):
-            if a.solved:
-                return i
-        return None
-
-    def to_dict(self) -> dict:
-        return {**asdict(self), "solved": self.solved, "attempts_to_solve": self.attempts_to_solve}
-
-    @classmethod
-    def from_dict(cls, d: dict) -> Episode:
-        attempts = [Attempt(**a) for a in d["attempts"]]
-        return cls(
-            d["agent"], d["puzzle"], d["seed"], d["max_attempts"], attempts, d.get("notes", [])
-        )
+__all__ = ["Agent", "Attempt", "BaseAgent", "Episode", "Stopwatch", "mental_noise"]
 
 
 @runtime_checkable
 class Agent(Protocol):
-    """Anything that can try to solve a puzzle in a few attempts."""
+    r"""Anything that can try to solve a puzzle in a few attempts."""
 
     name: str
 
     def solve(self, puzzle: Puzzle, max_attempts: int = 10, seed: int = 0) -> Episode: ...
 
 
-class Stopwatch:
-    """Seconds since the last :meth:`lap` (decision time per attempt)."""
+class BaseAgent:
+    r"""An agent run by :func:`~pik_kernel.episode.run_episode`: subclasses implement
+    :meth:`begin` (and may wrap the episode in :meth:`context`)."""
 
-    def __init__(self) -> None:
-        self._t = time.perf_counter()
+    name = "agent"
 
-    def lap(self) -> float:
-        now = time.perf_counter()
-        elapsed, self._t = now - self._t, now
-        return elapsed
+    def begin(self, puzzle: Puzzle, seed: int, notes: list[str]) -> Deliberation:
+        r"""A new episode's :class:`~pik_kernel.episode.Deliberation`."""
+        raise NotImplementedError
 
+    @contextlib.contextmanager
+    def context(self, seed: int) -> Iterator[None]:
+        r"""Wraps a whole episode (nothing by default)."""
+        yield
 
-def mental_noise() -> NoiseParams:
-    r"""The agents' default mental noise: SSUP's, with the position noise halved (2.5 px for
-    static groups and for moving objects). Over 25 runs per level (with the then shorter first
-    deliberations: 4 rounds, SSUP 20 rollouts) it lifted Causal-PIK from 54.9 to 58.2, the RBF
-    ablation from 46.9 to 49.1 and SSUP from 41.6 to 45.2 (the value was chosen on the
-    benchmark levels themselves: an optimistic estimate; docs/results.md)."""
-    return replace(NoiseParams(), position_static=2.5, position_moving=2.5)
+    def solve(self, puzzle: Puzzle, max_attempts: int = 10, seed: int = 0,
+              **options: Any) -> Episode:
+        r"""Try to solve ``puzzle`` in at most ``max_attempts`` real attempts.
 
+        Args:
+            puzzle: the puzzle.
+            max_attempts: real attempts allowed; the episode stops at the first success.
+            seed: the episode's seed: the same seed gives the same episode.
+            options: passed to :func:`~pik_kernel.episode.run_episode` (``on_attempt``, ...).
+
+        Returns:
+            The episode; each attempt's ``score`` is :func:`puzzles.score.score` of its real
+            rollout and ``decision_time`` the seconds spent deciding on it.
+
+        Raises:
+            TypeError: ``puzzle`` is not a puzzle.
+            ValueError: a bad ``max_attempts`` or ``seed``.
+        """
+        return run_episode(self, puzzle, max_attempts, seed, **options)

@@ -41,144 +41,129 @@ gradient for scale-free steps; and candidates at a failed real attempt are not s
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, field
+from typing import Any, ClassVar
 
 import numpy as np
 
-from pik_kernel.agents.base import Attempt, Episode, Stopwatch, mental_noise
-from pik_kernel.agents.random_agent import check_max_attempts, check_seed
-from puzzles import Action, Puzzle
-from puzzles.families.vt.placement import snap_vertical
+from pik_kernel.agents.base import BaseAgent
+from pik_kernel.agents.checks import check_choice, check_int, check_real
+from pik_kernel.agents.mental import MentalConfig
+from pik_kernel.configs import replace_flat
+from puzzles.actions import ActionSpace, UniformPrior
 from puzzles.families.vt.priors import MODES as PRIOR_MODES
 from puzzles.families.vt.priors import ObjectPrior
-from puzzles.noise import MentalSimulator, NoiseParams
-from puzzles.rollout import SettleRule
-from puzzles.score import mental_score, score
+from puzzles.puzzle import Puzzle
+from puzzles.rollout import Rollout
+from puzzles.score import mental_score
 
-__all__ = ["GaussianMixturePolicy", "RunningStats", "SSUPAgent", "SSUPConfig"]
-
-
-def _bad(name: str, rule: str, value: object) -> ValueError:
-    return ValueError(f"SSUPConfig.{name} must be {rule}, got {value!r}")
-
-
-def _is_int(v: object) -> bool:
-    return isinstance(v, (int, np.integer)) and not isinstance(v, bool)
-
-
-def _is_real(v: object) -> bool:
-    return isinstance(v, (int, float, np.integer, np.floating)) and not isinstance(v, bool) \
-        and math.isfinite(v)
+__all__ = ["GaussianMixturePolicy", "PolicyConfig", "RunningStats", "SSUPAgent", "SSUPConfig",
+           "SSUPDeliberation", "SamplingConfig"]
 
 
 @dataclass(frozen=True)
-class SSUPConfig:
-    r"""Every parameter of :class:`SSUPAgent`, with the value chosen and why.
-
-    Paper values below are from Allen, Smith & Tenenbaum (2020) and its supplement as we recall
-    them (the stored copies of the paper could not be searched for its Methods section, so they
-    are marked "paper, recalled"); the noise defaults are the reference code's
-    (``noisifyWorld`` in k-r-allen/tool-games, ``environment/pyGameWorld/noisyWorld.py``:
-    position 5 px, collision direction 0.2 rad, collision elasticity 0.2, gravity, friction,
-    density and elasticity 0.1) with the position noise halved (``noise``). The rest are our
-    choices, sized for the evaluation budget of 25 runs x 20 levels x 10 attempts on 2 cores in
-    well under an hour. A noisy rollout costs about 6-40 ms here (mean ~20 ms, mostly the
-    collision noise on every contact), so a deliberation of ``max_sims_per_attempt = 20``
-    rollouts costs ~0.2-2 s.
-
-    Measured on the 20 original levels, 4 seeds each (mean AUCCESS over levels; the published
-    SSUP runs score 57.8, uniformly random legal actions 12.3): these defaults (then with 5 px
-    position noise and no ``first_max_sims``) 45.5; the
-    isotropic 50 px prior instead of the band 36.3; ``action_threshold`` 0.5 or 0.7: 44.3,
-    45.1; ``epsilon`` 0.15: 45.3; ``max_sims_per_attempt`` 32: 46.0 (for ~1.2x the time). With
-    4 seeds the standard error of such a mean is about 4 points, so only the prior matters.
+class SamplingConfig:
+    r"""Where SSUP's candidates come from.
 
     Attributes:
-        n_init_per_tool: prior samples per tool simulated to initialise the policy. The paper
-            initialises the policy with a few prior samples per tool (paper, recalled: 3); 3 x 3
-            tools x ``n_sims`` = 36 rollouts, paid once, in the first decision.
-        n_sims: noisy rollouts per candidate; the candidate's reward is their mean score. The
-            paper estimates each candidate from a handful of noisy simulations (paper,
-            recalled: 4). 4 keeps a deliberation affordable while a single lucky noisy rollout
-            (score 1 among near-misses) rarely lifts a bad candidate over the threshold.
-        action_threshold: act as soon as a candidate's estimate reaches this (the score is 1
-            when solved, at most 0.9 otherwise). The paper's fitted threshold is a reward
-            around 0.5-0.6; 0.6 here requires roughly "half the noisy rollouts solve and the
-            others come close", or consistent near misses.
-        max_sims_per_attempt: noisy rollouts allowed per attempt (initialisation excluded)
-            before acting with the best candidate of this attempt. SSUP acts after a bounded
-            number of imagined samples without one above threshold (a fitted parameter in the
-            paper, of the order of a few samples); 20 = 5 candidates of ``n_sims`` rollouts,
-            which is ~0.2-2 s per decision here.
-        first_max_sims: ``max_sims_per_attempt`` for the first attempt only (``None``: the
-            same). The first attempt weighs most in AUCCESS, and Causal-PIK may imagine up to
-            309 rollouts before it (9 prior estimates and 20 rounds of 5 candidates x 3); 273
-            gives SSUP the same cap (36 initial rollouts + 273) for a comparison at equal
-            thinking budgets. SSUP still acts as soon as an estimate passes
-            ``action_threshold``.
-        first_action_threshold: ``action_threshold`` for the first attempt only (``None``: the
-            same).
+        n_init_per_category: prior samples per category (tool) simulated to initialise the
+            policy (the paper initialises with a few per tool).
         epsilon: probability that a candidate comes from the prior instead of the policy
-            (SSUP's epsilon-greedy exploration). 0.3 keeps one candidate in three exploring
-            while the policy concentrates.
-        learning_rate: policy-gradient step size (natural-gradient units: a step of 1 with
-            advantage 1 moves a mean all the way to the sample). 0.25 moves a mean a quarter of
-            the way to a sample one standard deviation above the baseline; advantages are
-            clipped at ``advantage_clip``, and a mean step never exceeds the distance to the
-            sample.
-        real_weight: weight of a real outcome's update relative to an imagined one. SSUP
-            learns from both "thoughts and actions" and trusts what it saw more; 3 lets a
-            failed real attempt push the policy away from an action the simulator liked (its
-            advantage is the prediction error ``real - estimate``, normalised).
-        advantage_clip: bound on the normalised advantage ``|A|``. 3 standard deviations.
-        min_reward_std: floor of the reward standard deviation used to normalise advantages,
-            so that the first, near-identical rewards do not give huge advantages. 0.05 is a
-            twentieth of the score's range.
-        init_std: initial standard deviation (px) of every tool's Gaussian, equal to the prior's
-            spread (50 px, about one object's size).
-        min_std: smallest standard deviation (px) of a policy Gaussian. 5 px: about the
-            resolution at which a placement matters in a 600 px world.
-        max_std: largest standard deviation (px). 150 px, a quarter of the world.
+            (epsilon-greedy exploration).
         prior_mode: shape of :class:`~puzzles.families.vt.priors.ObjectPrior`: ``"band"``
-            (Gaussian in ``x`` around a dynamic object, uniform in ``y``), the shape implied by the
-            reference SSUP runs (see :mod:`puzzles.families.vt.priors`), or ``"gaussian"``
-            (isotropic).
-        prior_sigma: standard deviation (px) of the prior's Gaussian. 25 px for the band: about
-            an object's half-width (the reference runs on Basic keep ``x`` within ~35 px of the
-            ball); prior samples solve about as often with 10-25 px and less often with more.
-        snap: an illegal draw (from the prior or the policy) is moved vertically onto the
-            nearest surface within this many px
-            (:func:`~puzzles.families.vt.placement.snap_vertical`) instead of being
-            redrawn; 0 redraws.
-        noise: the mental simulator's noise (:class:`~puzzles.noise.NoiseParams`): the
-            reference code's with the position noise halved, as for Causal-PIK
-            (:func:`~pik_kernel.agents.base.mental_noise`; 45.2 against 41.6 with 5 px, both
-            without ``first_max_sims``).
-        settle: when a rollout may stop early because its bodies are still (as
-            :attr:`~pik_kernel.agents.causal_pik.CausalPIKConfig.settle`); ``None`` runs every
-            rollout to the time limit.
-        counterfactual: imagine only worlds where doing nothing fails, and score rollouts
-            against their own world's no-action rollout (as
-            :attr:`~pik_kernel.agents.causal_pik.CausalPIKConfig.counterfactual`).
-        scene_pool: number of noisy scenes the rollouts are drawn from; each estimate uses
-            ``n_sims`` distinct scenes of the pool, chosen at random. A scene is built once
-            (building one costs up to ~150 ms on the tower levels), and comparing candidates on
-            common scenes reduces the variance of their differences. 12 gives C(12, 4) = 495
-            different sets of scenes.
-        retry_radius: candidates of the same tool within this distance (px) of a failed real
-            attempt are redrawn, not simulated: the real world is deterministic, so the agent
-            already knows such a placement fails. 10 px (two ``min_std``). 0 disables it.
-        max_policy_tries: draws of a legal point from the policy before falling back to the
-            prior. 50.
+            (Gaussian in ``x`` around a dynamic object, uniform in ``y``: the shape the
+            reference SSUP runs imply), ``"gaussian"`` (isotropic) or ``"extent"``.
+        prior_sigma: standard deviation (px) of the prior's Gaussian: about an object's
+            half-width.
+        snap: an illegal draw moves to a legal action within this distance (the action
+            space's rule) instead of being redrawn; 0 redraws.
+        retry_radius: candidates of the same category within this distance of a failed real
+            attempt are redrawn, not simulated: the real world is deterministic, so such a
+            placement is already known to fail. 0 disables it.
+        max_policy_tries: draws of a legal action from the policy before falling back to the
+            prior.
     """
 
-    n_init_per_tool: int = 3
+    n_init_per_category: int = 3
+    epsilon: float = 0.3
+    prior_mode: str = "band"
+    prior_sigma: float = 25.0
+    snap: float = 0.0
+    retry_radius: float = 10.0
+    max_policy_tries: int = 50
+
+    def __post_init__(self) -> None:
+        check_int("SSUPConfig.n_init_per_category", self.n_init_per_category, low=0)
+        check_int("SSUPConfig.max_policy_tries", self.max_policy_tries)
+        check_real("SSUPConfig.epsilon", self.epsilon, 0, 1)
+        check_choice("SSUPConfig.prior_mode", self.prior_mode, PRIOR_MODES)
+        check_real("SSUPConfig.prior_sigma", self.prior_sigma, strict=True)
+        check_real("SSUPConfig.snap", self.snap)
+        check_real("SSUPConfig.retry_radius", self.retry_radius)
+
+
+@dataclass(frozen=True)
+class SSUPDeliberation:
+    r"""How long SSUP imagines before each attempt.
+
+    Attributes:
+        n_sims: noisy rollouts per candidate; its reward is their mean score.
+        action_threshold: act as soon as a candidate's estimate reaches this (the score is 1
+            when solved, at most 0.9 otherwise): roughly "half the noisy rollouts solve and the
+            others come close".
+        max_sims_per_attempt: noisy rollouts allowed per attempt (initialisation excluded)
+            before acting with the best candidate of this attempt.
+        first_max_sims: ``max_sims_per_attempt`` for the first attempt only (``None``: the
+            same): the first attempt weighs most in AUCCESS; 273 gives SSUP the imagination
+            budget Causal-PIK has before its first attempt (36 initial rollouts + 273 = 309).
+        first_action_threshold: ``action_threshold`` for the first attempt only (``None``:
+            the same).
+    """
+
     n_sims: int = 4
     action_threshold: float = 0.6
     max_sims_per_attempt: int = 20
     first_max_sims: int | None = 273
     first_action_threshold: float | None = None
-    epsilon: float = 0.3
+
+    def __post_init__(self) -> None:
+        n = check_int("SSUPConfig.n_sims", self.n_sims)
+        check_int("SSUPConfig.max_sims_per_attempt", self.max_sims_per_attempt, low=n)
+        check_int("SSUPConfig.first_max_sims", self.first_max_sims, low=n, allow_none=True)
+        check_real("SSUPConfig.action_threshold", self.action_threshold, 0, 1)
+        check_real("SSUPConfig.first_action_threshold", self.first_action_threshold, 0, 1,
+                   allow_none=True)
+
+    def budget(self, first: bool) -> tuple[int, float]:
+        r"""``(rollouts allowed, threshold)`` of an attempt (the first one's own if set)."""
+        budget, threshold = self.max_sims_per_attempt, self.action_threshold
+        if first and self.first_max_sims is not None:
+            budget = self.first_max_sims
+        if first and self.first_action_threshold is not None:
+            threshold = self.first_action_threshold
+        return budget, threshold
+
+
+@dataclass(frozen=True)
+class PolicyConfig:
+    r"""SSUP's policy and its policy-gradient updates (:class:`GaussianMixturePolicy`).
+
+    Attributes:
+        learning_rate: step size in natural-gradient units (a step of 1 with advantage 1 moves
+            a mean all the way to the sample); a mean step never exceeds the distance to the
+            sample.
+        real_weight: weight of a real outcome's update relative to an imagined one: SSUP
+            learns from "thoughts and actions" and trusts what it saw more.
+        advantage_clip: bound on the normalised advantage ``|A|``.
+        min_reward_std: floor of the reward standard deviation that normalises advantages, so
+            that the first, near-identical rewards do not give huge advantages.
+        init_std: initial standard deviation of every component (world units), about one
+            object's size.
+        min_std: smallest standard deviation: about the resolution at which a placement
+            matters.
+        max_std: largest standard deviation.
+    """
+
     learning_rate: float = 0.25
     real_weight: float = 3.0
     advantage_clip: float = 3.0
@@ -186,64 +171,57 @@ class SSUPConfig:
     init_std: float = 50.0
     min_std: float = 5.0
     max_std: float = 150.0
-    prior_mode: str = "band"
-    prior_sigma: float = 25.0
-    snap: float = 0.0
-    noise: NoiseParams = field(default_factory=mental_noise)
-    settle: SettleRule | None = field(default_factory=SettleRule)
-    counterfactual: bool = False
-    scene_pool: int = 12
-    retry_radius: float = 10.0
-    max_policy_tries: int = 50
 
     def __post_init__(self) -> None:
-        positive_ints = ("n_sims", "max_sims_per_attempt", "scene_pool", "max_policy_tries")
-        for name in positive_ints:
-            v = getattr(self, name)
-            if not _is_int(v) or v < 1:
-                raise _bad(name, "a positive integer", v)
-        if not _is_int(self.n_init_per_tool) or self.n_init_per_tool < 0:
-            raise _bad("n_init_per_tool", "a non-negative integer", self.n_init_per_tool)
-        if self.n_sims > self.scene_pool:
-            raise _bad("scene_pool", f">= n_sims ({self.n_sims})", self.scene_pool)
-        if self.max_sims_per_attempt < self.n_sims:
-            raise _bad("max_sims_per_attempt", f">= n_sims ({self.n_sims})",
-                       self.max_sims_per_attempt)
-        if self.first_max_sims is not None and (
-                not _is_int(self.first_max_sims) or self.first_max_sims < self.n_sims):
-            raise _bad("first_max_sims", f"None or an integer >= n_sims ({self.n_sims})",
-                       self.first_max_sims)
-        for name in ("action_threshold", "epsilon", "first_action_threshold"):
-            v = getattr(self, name)
-            if v is None and name == "first_action_threshold":
-                continue
-            if not _is_real(v) or not 0 <= v <= 1:
-                raise _bad(name, "a number in [0, 1]", v)
         for name in ("learning_rate", "real_weight", "advantage_clip", "min_reward_std",
-                     "init_std", "min_std", "max_std", "prior_sigma"):
-            v = getattr(self, name)
-            if not _is_real(v) or v <= 0:
-                raise _bad(name, "a positive finite number", v)
-        if not _is_real(self.retry_radius) or self.retry_radius < 0:
-            raise _bad("retry_radius", "a non-negative finite number", self.retry_radius)
-        if self.min_std > self.max_std:
-            raise _bad("min_std", f"<= max_std ({self.max_std})", self.min_std)
+                     "init_std", "min_std", "max_std"):
+            check_real(f"SSUPConfig.{name}", getattr(self, name), strict=True)
+        check_real("SSUPConfig.min_std", self.min_std, high=self.max_std)
         if not self.min_std <= self.init_std <= self.max_std:
-            raise _bad("init_std", f"in [min_std, max_std] = [{self.min_std}, {self.max_std}]",
-                       self.init_std)
-        if not _is_real(self.snap) or self.snap < 0:
-            raise _bad("snap", "a non-negative finite number", self.snap)
-        if self.prior_mode not in PRIOR_MODES:
-            raise _bad("prior_mode", f"one of {PRIOR_MODES}", self.prior_mode)
-        if not isinstance(self.noise, NoiseParams):
-            raise _bad("noise", "a NoiseParams", self.noise)
-        object.__setattr__(self, "settle", SettleRule.coerce(self.settle, "SSUPConfig.settle"))
-        for f in fields(self):  # store plain Python numbers
-            v = getattr(self, f.name)
-            if isinstance(v, np.integer):
-                object.__setattr__(self, f.name, int(v))
-            elif isinstance(v, np.floating):
-                object.__setattr__(self, f.name, float(v))
+            raise ValueError(f"SSUPConfig.init_std must be in [min_std, max_std] = "
+                             f"[{self.min_std}, {self.max_std}], got {self.init_std!r}")
+
+
+def _ssup_mental() -> MentalConfig:
+    return MentalConfig(scene_pool=12)
+
+
+@dataclass(frozen=True)
+class SSUPConfig:
+    r"""Every parameter of :class:`SSUPAgent`, in sections; any field may also be set by its
+    own name (``SSUPConfig.of(n_sims=2, settle=None)``).
+
+    The noise defaults are the reference code's (``noisifyWorld`` of k-r-allen/tool-games:
+    position 5 px, collision direction 0.2 rad, collision elasticity 0.2, gravity, friction,
+    density and elasticity 0.1) with the position noise halved, as for Causal-PIK.
+
+    Attributes:
+        sampling: where candidates come from (:class:`SamplingConfig`).
+        deliberation: how long each decision imagines (:class:`SSUPDeliberation`).
+        policy: the policy and its updates (:class:`PolicyConfig`).
+        mental: mental simulation (:class:`~pik_kernel.agents.mental.MentalConfig`); SSUP
+            draws each estimate's ``n_sims`` distinct noisy scenes at random from a pool of
+            ``scene_pool`` (12: each scene built once, and candidates compared on common
+            scenes).
+    """
+
+    sampling: SamplingConfig = field(default_factory=SamplingConfig)
+    deliberation: SSUPDeliberation = field(default_factory=SSUPDeliberation)
+    policy: PolicyConfig = field(default_factory=PolicyConfig)
+    mental: MentalConfig = field(default_factory=_ssup_mental)
+
+    RENAMED: ClassVar[dict[str, str]] = {"n_init_per_tool": "sampling.n_init_per_category"}
+
+    @classmethod
+    def of(cls, **fields: Any) -> SSUPConfig:
+        r"""The default config with fields set by their own names."""
+        return replace_flat(cls(), fields)
+
+    def __post_init__(self) -> None:
+        pool, n = self.mental.scene_pool, self.deliberation.n_sims
+        if pool is None or pool < n:
+            raise ValueError(f"SSUPConfig.scene_pool must be an integer >= n_sims ({n}), "
+                             f"got {pool!r}")
 
 
 class RunningStats:
@@ -274,92 +252,94 @@ class RunningStats:
 
 
 class GaussianMixturePolicy:
-    r"""SSUP's policy: a softmax over tools and, per tool, a diagonal 2-d Gaussian position.
+    r"""SSUP's policy: a softmax over categories (tools) and, per category, a diagonal
+    Gaussian over the action's continuous values (the placement point).
 
-    ``pi(tool, x) = softmax(logits)[tool] * N(x; mean[tool], diag(std[tool]^2))``.
+    ``pi(k, v) = softmax(logits)[k] * N(v; mean[k], diag(std[k]^2))``.
 
     Args:
-        tools: the tool names (one component each).
-        means: ``K x 2`` initial means (px).
-        stds: ``K x 2`` initial standard deviations (px), or one number for all.
-        bounds: ``(width, height)``: means are kept inside ``[0, width] x [0, height]``.
-        min_std: lower bound of the standard deviations (px).
-        max_std: upper bound of the standard deviations (px).
+        categories: the category names (one component each).
+        means: ``K x c`` initial means (world units).
+        stds: ``K x c`` initial standard deviations, or one number for all.
+        bounds: upper bounds of the continuous values (means are kept inside
+            ``[lower, bounds]``).
+        min_std: lower bound of the standard deviations.
+        max_std: upper bound of the standard deviations.
+        lower: lower bounds of the continuous values (default 0).
     """
 
-    def __init__(self, tools: list[str], means: np.ndarray, stds: np.ndarray | float,
-                 bounds: tuple[float, float], min_std: float = 5.0, max_std: float = 150.0):
-        self.tools = list(tools)
-        k = len(self.tools)
-        self.means = np.array(means, dtype=float).reshape(k, 2)
-        self.stds = np.broadcast_to(np.asarray(stds, dtype=float), (k, 2)).copy()
+    def __init__(self, categories: list[Any], means: np.ndarray, stds: np.ndarray | float,
+                 bounds: Any, min_std: float = 5.0, max_std: float = 150.0,
+                 lower: Any = 0.0):
+        self.categories = list(categories)
+        k = len(self.categories)
+        self.means = np.array(means, dtype=float).reshape(k, -1)
+        c = self.means.shape[1]
+        self.stds = np.broadcast_to(np.asarray(stds, dtype=float), (k, c)).copy()
         self.logits = np.zeros(k)
-        self.bounds = (float(bounds[0]), float(bounds[1]))
+        self.upper = np.broadcast_to(np.asarray(bounds, dtype=float), (c,)).copy()
+        self.lower = np.broadcast_to(np.asarray(lower, dtype=float), (c,)).copy()
         self.min_std, self.max_std = float(min_std), float(max_std)
         self.stds = np.clip(self.stds, self.min_std, self.max_std)
 
     @property
     def probs(self) -> np.ndarray:
-        """Tool probabilities ``softmax(logits)``."""
+        """Category probabilities ``softmax(logits)``."""
         z = np.exp(self.logits - self.logits.max())
         return z / z.sum()
 
-    def index(self, tool: str) -> int:
-        return self.tools.index(tool)
-
-    def log_prob(self, action: Action) -> float:
-        """``log pi(action)``."""
-        k = self.index(action.tool)
-        z = (np.array([action.x, action.y]) - self.means[k]) / self.stds[k]
-        return float(np.log(self.probs[k]) - 0.5 * z @ z - np.log(2 * np.pi)
+    def log_prob(self, k: int, values: np.ndarray) -> float:
+        """``log pi(k, values)``."""
+        z = (np.asarray(values, dtype=float) - self.means[k]) / self.stds[k]
+        return float(np.log(self.probs[k]) - 0.5 * z @ z - 0.5 * len(z) * np.log(2 * np.pi)
                      - np.log(self.stds[k]).sum())
 
-    def sample_tool(self, rng: np.random.Generator) -> str:
-        return self.tools[int(rng.choice(len(self.tools), p=self.probs))]
+    def sample_category(self, rng: np.random.Generator) -> int:
+        return int(rng.choice(len(self.categories), p=self.probs))
 
-    def sample_points(self, tool: str, n: int, rng: np.random.Generator) -> np.ndarray:
-        """``n x 2`` placement points drawn from the tool's Gaussian."""
-        k = self.index(tool)
-        return self.means[k] + self.stds[k] * rng.standard_normal((n, 2))
+    def sample_points(self, k: int, n: int, rng: np.random.Generator) -> np.ndarray:
+        """``n x c`` continuous values drawn from component ``k``'s Gaussian."""
+        return self.means[k] + self.stds[k] * rng.standard_normal((n, self.means.shape[1]))
 
-    def update(self, action: Action, advantage: float, lr: float) -> None:
-        r"""One REINFORCE step on ``log pi(action)`` scaled by ``lr * advantage``.
+    def update(self, k: int, values: np.ndarray, advantage: float, lr: float) -> None:
+        r"""One REINFORCE step on ``log pi(k, values)`` scaled by ``lr * advantage``.
 
         Natural-gradient (Fisher-preconditioned) form, so steps do not depend on the units:
 
-        * mean of the action's tool: ``mu += s * (a - mu)`` with ``s = lr * advantage`` clipped
+        * mean of component ``k``: ``mu += s * (a - mu)`` with ``s = lr * advantage`` clipped
           to ``[-1, 1]`` (a positive advantage pulls the mean toward ``a``, never past it; a
           negative one pushes it away);
-        * log standard deviation of that tool, per axis:
+        * log standard deviation of that component, per axis:
           ``log sd += s / 2 * (min(z^2, 9) - 1)`` with ``z = (a - mu) / sd`` (before the mean
           step): a rewarded point far from the mean widens the Gaussian, a rewarded point near
           it narrows it, and the opposite for a negative advantage;
-        * tool logits: ``logits += lr * advantage * (onehot(tool) - softmax(logits))``.
+        * logits: ``logits += lr * advantage * (onehot(k) - softmax(logits))``.
 
-        Means are then kept inside the world and standard deviations in ``[min_std, max_std]``.
+        Means are then kept inside the bounds and standard deviations in
+        ``[min_std, max_std]``.
         """
         if advantage == 0 or lr == 0:
             return
-        k = self.index(action.tool)
-        a = np.array([action.x, action.y], dtype=float)
+        a = np.asarray(values, dtype=float)
         step = float(np.clip(lr * advantage, -1.0, 1.0))
         z2 = np.minimum(((a - self.means[k]) / self.stds[k]) ** 2, 9.0)
-        self.means[k] = np.clip(self.means[k] + step * (a - self.means[k]), 0.0, self.bounds)
+        self.means[k] = np.clip(self.means[k] + step * (a - self.means[k]), self.lower,
+                                self.upper)
         self.stds[k] = np.clip(self.stds[k] * np.exp(0.5 * step * (z2 - 1.0)), self.min_std,
                                self.max_std)
-        onehot = np.zeros(len(self.tools))
+        onehot = np.zeros(len(self.categories))
         onehot[k] = 1.0
         self.logits += lr * advantage * (onehot - self.probs)
 
 
 @dataclass
 class _Candidate:
-    action: Action
+    action: Any
     reward: float
     from_prior: bool
 
 
-class SSUPAgent:
+class SSUPAgent(BaseAgent):
     r"""The SSUP agent (see the module docstring and :class:`SSUPConfig`).
 
     Args:
@@ -376,113 +356,109 @@ class SSUPAgent:
         self.config = SSUPConfig() if config is None else config
         if not isinstance(self.config, SSUPConfig):
             raise ValueError(f"config must be an SSUPConfig, got {self.config!r}")
-        self.prior = ObjectPrior(sigma=self.config.prior_sigma, mode=self.config.prior_mode,
-                                 snap=self.config.snap)
+        s = self.config.sampling
+        self.prior = ObjectPrior(sigma=s.prior_sigma, mode=s.prior_mode, snap=s.snap)
 
     def __repr__(self) -> str:
         return f"SSUPAgent({self.config!r})"
 
-    def solve(self, puzzle: Puzzle, max_attempts: int = 10, seed: int = 0) -> Episode:
-        r"""Attempt a puzzle: sample, simulate, update; act; learn from the outcome.
-
-        Args:
-            puzzle: the puzzle.
-            max_attempts: at most this many real attempts (``puzzle.run`` calls); the episode
-                stops at the first success.
-            seed: the episode's seed: the same seed gives the same episode (actions, noise).
-
-        Returns:
-            The episode. ``Attempt.score`` is :func:`puzzles.score.score` of the real rollout;
-            ``decision_time`` is the time spent imagining before the attempt (the first one
-            includes the initialisation). ``Episode.notes`` has one line per attempt.
-
-        Raises:
-            ValueError: a bad ``max_attempts`` or ``seed``.
-        """
-        max_attempts, seed = check_max_attempts(max_attempts), check_seed(seed)
-        return _Run(self, puzzle, max_attempts, seed).episode()
+    def begin(self, puzzle: Puzzle, seed: int, notes: list[str]) -> _Run:
+        r"""Start an episode: sample, simulate, update before each attempt; learn from each
+        outcome. ``Attempt.decision_time`` of the first attempt includes the initialisation;
+        ``notes`` get one line per attempt."""
+        return _Run(self, puzzle, seed, notes)
 
 
 class _Run:
     """The state of one SSUP episode."""
 
-    def __init__(self, agent: SSUPAgent, puzzle: Puzzle, max_attempts: int, seed: int):
-        self.agent, self.cfg, self.prior = agent, agent.config, agent.prior
-        self.puzzle, self.max_attempts, self.seed = puzzle, max_attempts, seed
+    def __init__(self, agent: SSUPAgent, puzzle: Puzzle, seed: int,
+                 notes: list[str] | None = None):
+        self.agent, self.cfg = agent, agent.config
+        self.puzzle, self.seed = puzzle, seed
+        self.space: ActionSpace = puzzle.action_space
+        self.prior = agent.prior if agent.prior.fits(self.space) else UniformPrior()
+        self.notes = [] if notes is None else notes
         ss = np.random.SeedSequence([seed, 0x55BB])
         agent_ss, sim_ss = ss.spawn(2)
         self.rng = np.random.default_rng(agent_ss)
-        self.sim = MentalSimulator(puzzle, self.cfg.noise,
-                                   seed=int(sim_ss.generate_state(1, np.uint64)[0] >> 1),
-                                   condition_on_baseline=self.cfg.counterfactual,
-                                   settle=self.cfg.settle)
+        self.sim = self.cfg.mental.simulator(
+            puzzle, int(sim_ss.generate_state(1, np.uint64)[0] >> 1))
         self.stats = RunningStats()
-        self.failed: list[Action] = []
+        self.failed: list[Any] = []
         self.n_rollouts = 0
         self.policy: GaussianMixturePolicy | None = None
+        self.pool: list[_Candidate] | None = None
+        self.chosen: tuple[_Candidate, str] | None = None
+        self.before = 0  # rollouts before the current decision (the first includes the init)
 
     # ---- Simulate ---------------------------------------------------------------------------
-    def estimate(self, action: Action) -> float:
+    def estimate(self, action: Any) -> float:
         """Mean score of ``n_sims`` noisy rollouts on distinct scenes of the pool."""
-        scenes = self.rng.choice(self.cfg.scene_pool, size=self.cfg.n_sims, replace=False)
-        self.n_rollouts += self.cfg.n_sims
+        n = self.cfg.deliberation.n_sims
+        scenes = self.rng.choice(self.cfg.mental.scene_pool, size=n, replace=False)
+        self.n_rollouts += n
         return mental_score(self.puzzle, self.sim, action, [int(s) for s in scenes],
-                            self.cfg.counterfactual)
+                            self.cfg.mental.counterfactual)
 
     # ---- Update -----------------------------------------------------------------------------
-    def learn(self, action: Action, reward: float, weight: float = 1.0,
+    def learn(self, action: Any, reward: float, weight: float = 1.0,
               expected: float | None = None) -> None:
         """Policy-gradient step with the normalised advantage, then add to the baseline.
 
         The baseline is the running mean of the rewards, or ``expected`` if given (a real
         outcome is compared with what the simulator predicted for that action).
         """
-        cfg = self.cfg
+        p = self.cfg.policy
         if expected is None:
-            adv = self.stats.advantage(reward, cfg.min_reward_std, cfg.advantage_clip)
+            adv = self.stats.advantage(reward, p.min_reward_std, p.advantage_clip)
         else:
-            adv = float(np.clip((reward - expected) / max(self.stats.std, cfg.min_reward_std),
-                                -cfg.advantage_clip, cfg.advantage_clip))
+            adv = float(np.clip((reward - expected) / max(self.stats.std, p.min_reward_std),
+                                -p.advantage_clip, p.advantage_clip))
         if self.policy is not None:
-            self.policy.update(action, adv, self.cfg.learning_rate * weight)
+            self.policy.update(*self.space.split(action), adv, p.learning_rate * weight)
         self.stats.add(reward)
 
     # ---- Sample -----------------------------------------------------------------------------
-    def near_failure(self, action: Action) -> bool:
-        r = self.cfg.retry_radius
-        return r > 0 and any(f.tool == action.tool and math.hypot(f.x - action.x, f.y - action.y)
-                             <= r for f in self.failed)
+    def near_failure(self, action: Any) -> bool:
+        r = self.cfg.sampling.retry_radius
+        if r <= 0:
+            return False
+        k, v = self.space.split(action)
+        for f in self.failed:
+            kf, vf = self.space.split(f)
+            if kf == k and math.hypot(*(vf - v)) <= r:
+                return True
+        return False
 
-    def from_policy(self) -> Action | None:
-        pol, puzzle = self.policy, self.puzzle
+    def from_policy(self) -> Any | None:
+        pol, space, s = self.policy, self.space, self.cfg.sampling
         tries = 0
-        while tries < self.cfg.max_policy_tries:
-            tool = pol.sample_tool(self.rng)
-            n = min(8, self.cfg.max_policy_tries - tries)
+        while tries < s.max_policy_tries:
+            k = pol.sample_category(self.rng)
+            n = min(8, s.max_policy_tries - tries)
             tries += n
-            pts = pol.sample_points(tool, n, self.rng)
-            inside = (pts[:, 0] > 0) & (pts[:, 0] < puzzle.width) & (pts[:, 1] > 0) & \
-                (pts[:, 1] < puzzle.height)
-            cands = [Action(tool, float(x), float(y)) for x, y in pts[inside]]
+            pts = pol.sample_points(k, n, self.rng)
+            cands = [space.join(k, p) for p in pts[space.inside(pts)]]
             if not cands:
                 continue
-            for a in snap_vertical(puzzle, cands, max_shift=self.cfg.snap):
-                if a is not None and not self.near_failure(a) and puzzle.is_legal(a):
+            for a in space.snap(cands, s.snap):
+                if a is not None and not self.near_failure(a) and space.is_legal(a):
                     return a
         return None
 
-    def from_prior(self, tool: str | None = None) -> Action:
-        a = self.prior.sample(self.puzzle, self.rng, tool=tool)
+    def from_prior(self, category: Any = None) -> Any:
+        a = self.prior.sample(self.puzzle, self.rng, True, category)
         for _ in range(20):
             if not self.near_failure(a):
                 break
-            a = self.prior.sample(self.puzzle, self.rng, tool=tool)
+            a = self.prior.sample(self.puzzle, self.rng, True, category)
         return a
 
     def candidate(self) -> _Candidate:
         """Sample (prior with probability epsilon, else policy), then simulate."""
         action = None
-        use_prior = self.rng.random() < self.cfg.epsilon
+        use_prior = self.rng.random() < self.cfg.sampling.epsilon
         if not use_prior:
             action = self.from_policy()
         if action is None:
@@ -491,46 +467,44 @@ class _Run:
 
     # ---- the episode --------------------------------------------------------------------------
     def initialise(self) -> list[_Candidate]:
-        """Simulate ``n_init_per_tool`` prior samples per tool; centre and update the policy."""
-        cfg, puzzle = self.cfg, self.puzzle
-        cands = [_Candidate(a, self.estimate(a), True) for tool in puzzle.tool_names
-                 for a in (self.from_prior(tool) for _ in range(cfg.n_init_per_tool))]
+        """Simulate ``n_init_per_category`` prior samples per category; centre the policy on
+        each category's best and update it from all of them."""
+        cfg, space = self.cfg, self.space
+        cats = space.categories
+        cands = [_Candidate(a, self.estimate(a), True) for cat in cats
+                 for a in (self.from_prior(cat)
+                           for _ in range(cfg.sampling.n_init_per_category))]
         means = []
-        for tool in puzzle.tool_names:
-            mine = [c for c in cands if c.action.tool == tool]
+        for k in range(len(cats)):
+            mine = [c for c in cands if space.split(c.action)[0] == k]
             if mine:
-                best = max(mine, key=lambda c: c.reward)
-                means.append((best.action.x, best.action.y))
+                means.append(space.split(max(mine, key=lambda c: c.reward).action)[1])
             else:
-                means.append(tuple(self.prior.centres(puzzle).mean(axis=0)))
-        self.policy = GaussianMixturePolicy(puzzle.tool_names, np.array(means), cfg.init_std,
-                                            (puzzle.width, puzzle.height), cfg.min_std,
-                                            cfg.max_std)
+                means.append(self.prior.centres(self.puzzle).mean(axis=0))
+        p = cfg.policy
+        self.policy = GaussianMixturePolicy(cats, np.array(means), p.init_std, space.upper,
+                                            p.min_std, p.max_std, space.lower)
         if cands:  # baseline from the whole initial batch, then one step per sample
             for c in cands:
                 self.stats.add(c.reward)
             for c in cands:
-                adv = self.stats.advantage(c.reward, cfg.min_reward_std, cfg.advantage_clip)
-                self.policy.update(c.action, adv, cfg.learning_rate)
+                adv = self.stats.advantage(c.reward, p.min_reward_std, p.advantage_clip)
+                self.policy.update(*space.split(c.action), adv, p.learning_rate)
         return cands
 
     def deliberate(self, pool: list[_Candidate], first: bool = False) -> tuple[_Candidate, str]:
         """Imagine until an estimate reaches the threshold or the budget is spent (the first
         attempt's own budget and threshold when ``first``)."""
-        cfg = self.cfg
-        budget, threshold = cfg.max_sims_per_attempt, cfg.action_threshold
-        if first:
-            budget = cfg.first_max_sims if cfg.first_max_sims is not None else budget
-            threshold = cfg.first_action_threshold if cfg.first_action_threshold is not None \
-                else threshold
+        budget, threshold = self.cfg.deliberation.budget(first)
+        n = self.cfg.deliberation.n_sims
         pool = [c for c in pool if not self.near_failure(c.action)]
         best = max(pool, key=lambda c: c.reward, default=None)
         if best is not None and best.reward >= threshold:
             return best, "threshold"
         sims = 0
-        while sims + cfg.n_sims <= budget:
+        while sims + n <= budget:
             c = self.candidate()
-            sims += cfg.n_sims
+            sims += n
             self.learn(c.action, c.reward)
             if best is None or c.reward > best.reward:
                 best = c
@@ -538,28 +512,25 @@ class _Run:
                 return c, "threshold"
         return best, "best"
 
-    def episode(self) -> Episode:
-        puzzle, cfg = self.puzzle, self.cfg
-        ep = Episode(self.agent.name, puzzle.name, self.seed, self.max_attempts)
-        watch = Stopwatch()
-        pool = self.initialise()
-        before = 0  # the first attempt's count includes the initialisation
-        for i in range(1, self.max_attempts + 1):
-            chosen, why = self.deliberate(pool, first=i == 1)
-            pool = []
-            decision_time = watch.lap()
-            a = chosen.action
-            rollout = puzzle.run(a)
-            real = score(puzzle, rollout)
-            ep.attempts.append(Attempt(a.tool, a.x, a.y, rollout.solved, real, decision_time))
-            ep.notes.append(
-                f"attempt {i}: {self.n_rollouts - before} noisy rollouts, acted on {why} "
-                f"(estimate {chosen.reward:.3f}, {'prior' if chosen.from_prior else 'policy'}), "
-                f"real score {real:.3f}")
-            watch.lap()  # the real run is not decision time
-            before = self.n_rollouts
-            if rollout.solved:
-                break
-            self.failed.append(a)
-            self.learn(a, real, cfg.real_weight, expected=chosen.reward)
-        return ep
+    def decide(self, attempt: int) -> Any:
+        if self.pool is None:
+            self.pool = self.initialise()
+        self.chosen = self.deliberate(self.pool, first=attempt == 1)
+        self.pool = []
+        return self.chosen[0].action
+
+    def observe(self, attempt: int, action: Any, rollout: Rollout | None,
+                value: float | None) -> None:
+        chosen, why = self.chosen
+        if rollout is None:
+            self.failed.append(action)  # never proposed again
+            return
+        self.notes.append(
+            f"attempt {attempt}: {self.n_rollouts - self.before} noisy rollouts, acted on {why} "
+            f"(estimate {chosen.reward:.3f}, {'prior' if chosen.from_prior else 'policy'}), "
+            f"real score {value:.3f}")
+        self.before = self.n_rollouts
+        if rollout.solved:
+            return
+        self.failed.append(action)
+        self.learn(action, value, self.cfg.policy.real_weight, expected=chosen.reward)

@@ -11,11 +11,13 @@ import dataclasses
 import importlib
 import inspect
 import json
+import warnings
 from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Any
 
 from pik_kernel.bench.errors import BenchmarkError
+from pik_kernel.configs import flat_fields
 
 AGENTS: dict[str, str | Callable[..., Any]] = {
     "random": "pik_kernel.agents.random_agent:RandomAgent",
@@ -83,8 +85,37 @@ def parse_config(config: str | Mapping[str, Any] | None) -> dict[str, Any]:
     return value
 
 
+def _nest_flat(base: Any, value: dict, where: str) -> dict:
+    r"""Move fields given by their own names (the flat configs written before configs had
+    sections) into their sections, with a DeprecationWarning."""
+    names = {f.name for f in dataclasses.fields(base)}
+    flat = {k: v for k, v in value.items() if k not in names}
+    if not flat:
+        return value
+    sections = flat_fields(type(base))
+    renamed = getattr(type(base), "RENAMED", {})
+    out = {k: v for k, v in value.items() if k in names}
+    moved = []
+    for key, v in flat.items():
+        path = renamed.get(key) or (f"{sections[key]}.{key}" if key in sections else None)
+        if path is None:
+            out[key] = v  # reported as unknown by the caller
+            continue
+        section, name = path.split(".")
+        out.setdefault(section, {})
+        if not isinstance(out[section], dict):
+            raise BenchmarkError(f"{where}: {key!r} and {section!r} both given")
+        out[section][name] = v
+        moved.append(f"{key} -> {path}")
+    if moved:
+        warnings.warn(f"{where}: flat config fields are deprecated; use sections "
+                      f"({', '.join(moved)})", DeprecationWarning, stacklevel=4)
+    return out
+
+
 def _merge(base: Any, value: Any, where: str) -> Any:
     if dataclasses.is_dataclass(base) and not isinstance(base, type) and isinstance(value, dict):
+        value = _nest_flat(base, value, where)
         names = {f.name for f in dataclasses.fields(base)}
         unknown = sorted(set(value) - names)
         if unknown:

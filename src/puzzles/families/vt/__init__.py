@@ -3,9 +3,9 @@ r"""The Virtual Tools family (Allen, Smith & Tenenbaum 2020): 20 original levels
 
 The folder holds what is particular to Virtual Tools: its level-file format
 (:mod:`~puzzles.families.vt.format`), the stored levels (:mod:`~puzzles.families.vt.library`),
-the variation templates and generator (:mod:`~puzzles.families.vt.variations`), tool placement
-with snapping (:mod:`~puzzles.families.vt.actions`, :mod:`~puzzles.families.vt.placement`) and
-SSUP's object prior (:mod:`~puzzles.families.vt.priors`).
+the variation templates and generator (:mod:`~puzzles.families.vt.variations`) and SSUP's
+object prior over tool placements (:mod:`~puzzles.families.vt.priors`). Its actions are the
+engine's tool placements (:class:`~puzzles.actions.ToolPlacementSpace`).
 """
 
 from __future__ import annotations

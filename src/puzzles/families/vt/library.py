@@ -68,11 +68,8 @@ def load_puzzle_spec(name: str) -> PuzzleSpec:
 
 
 def load_puzzle(name: str, **kwargs) -> Puzzle:
-    """A :class:`~puzzles.puzzle.Puzzle` from the library, by name, with Virtual Tools'
-    action space (tools snap onto surfaces)."""
-    from puzzles.families.vt.actions import VTActionSpace
-
-    return Puzzle(load_puzzle_spec(name), **{"action_space": VTActionSpace, **kwargs})
+    """A :class:`~puzzles.puzzle.Puzzle` from the library, by name."""
+    return Puzzle(load_puzzle_spec(name), **kwargs)
 
 
 def reference_dir() -> Path | None:

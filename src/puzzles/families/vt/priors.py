@@ -38,34 +38,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from puzzles import Action, Puzzle
-from puzzles.families.vt.placement import snap_vertical
+from puzzles.actions import Action, ActionSpace, ToolPlacementSpace
+from puzzles.puzzle import Puzzle
 
 MODES = ("gaussian", "band", "extent")
 """The shapes of :class:`ObjectPrior` around an object."""
 
 _FIRST_BATCH, _MAX_BATCH = 4, 64  # draws checked at once: doubling from 4 up to 64
-
-
-def _first_legal(puzzle: Puzzle, tools: list[str], xy: np.ndarray,
-                 snap: float = 0.0) -> Action | None:
-    """The first legal ``Action(tools[i], *xy[i])`` (fast mask, exact confirmation), or None.
-
-    With ``snap > 0`` an illegal draw is first moved onto the nearest surface within ``snap``
-    px (:func:`~puzzles.families.vt.placement.snap_vertical`)."""
-    w, h = puzzle.width, puzzle.height
-    inside = (xy[:, 0] > 0) & (xy[:, 0] < w) & (xy[:, 1] > 0) & (xy[:, 1] < h)
-    actions = [Action(t, float(x), float(y)) for t, (x, y) in zip(tools, xy, strict=True)]
-    candidates: list[Action | None] = [None] * len(actions)
-    idx = np.flatnonzero(inside)
-    if idx.size:
-        kept = snap_vertical(puzzle, [actions[i] for i in idx], max_shift=snap)
-        for i, a in zip(idx, kept, strict=True):
-            candidates[i] = a
-    for a in candidates:
-        if a is not None and puzzle.is_legal(a):
-            return a
-    return None
 
 
 def _half_width(puzzle: Puzzle, tool: str) -> float:
@@ -88,7 +67,7 @@ class ObjectPrior:
             uniform in ``y``) or ``"extent"`` (uniform in ``x`` over the object's span, jittered
             by ``sigma``, uniform in ``y``); see the module docstring.
         snap: An illegal draw is moved vertically onto the nearest surface within this many
-            px (:func:`~puzzles.families.vt.placement.snap_vertical`) instead of being
+            px (:func:`~puzzles.snap.snap_vertical`) instead of being
             redrawn; 0 redraws.
 
     Raises:
@@ -112,6 +91,10 @@ class ObjectPrior:
         if not isinstance(self.max_tries, int) or self.max_tries < 0:
             raise ValueError(
                 f"ObjectPrior.max_tries must be a non-negative integer, got {self.max_tries!r}")
+
+    def fits(self, space: ActionSpace) -> bool:
+        r"""Whether this prior can sample ``space``: it places tools, around objects."""
+        return isinstance(space, ToolPlacementSpace)
 
     def spans(self, puzzle: Puzzle) -> np.ndarray:
         """``D x 2`` initial horizontal extents ``(xmin, xmax)`` of the dynamic objects."""
@@ -164,11 +147,10 @@ class ObjectPrior:
             drawn += m
             tools = [names[i] for i in rng.integers(len(names), size=m)]
             xy = self._points(puzzle, tools, rng)
-            inside = (xy[:, 0] > 0) & (xy[:, 0] < puzzle.width) & (xy[:, 1] > 0) & \
-                (xy[:, 1] < puzzle.height)
+            inside = puzzle.action_space.inside(xy)
             acts = [Action(t, float(x), float(y))
                     for t, (x, y), ok in zip(tools, xy, inside, strict=True) if ok]
-            kept = [a for a in snap_vertical(puzzle, acts, max_shift=self.snap) if a]
+            kept = [a for a in puzzle.action_space.snap(acts, self.snap) if a]
             out += kept[:n - len(out)]
         return out
 
@@ -206,13 +188,12 @@ class ObjectPrior:
                 xy = rng.uniform(0, [w, h], size=(n, 2))
             drawn += n
             if legal_only:
-                a = _first_legal(puzzle, tools, xy, self.snap if drawn <= self.max_tries else 0.0)
+                a = puzzle.action_space.first_legal([names.index(t) for t in tools], xy,
+                                                    self.snap if drawn <= self.max_tries else 0.0)
                 if a is not None:
                     return a
             else:
-                ok = np.flatnonzero(
-                    (xy[:, 0] > 0) & (xy[:, 0] < w) & (xy[:, 1] > 0) & (xy[:, 1] < h)
-                )
+                ok = np.flatnonzero(puzzle.action_space.inside(xy))
                 if ok.size:
                     i = ok[0]
                     return Action(tools[i], float(xy[i, 0]), float(xy[i, 1]))
@@ -226,20 +207,9 @@ class ObjectPrior:
 
 
 def uniform_legal(puzzle: Puzzle, rng: np.random.Generator, max_tries: int = 10000) -> Action:
-    """A uniformly random legal action (tool uniform, position uniform over the world).
+    """A uniformly random legal action (:meth:`~puzzles.actions.ActionSpace.sample_legal`).
 
     Raises:
         RuntimeError: no legal placement in ``max_tries`` draws.
     """
-    names = puzzle.tool_names
-    drawn, batch = 0, _FIRST_BATCH
-    while drawn < max_tries:
-        n = min(batch, max_tries - drawn)
-        batch = min(2 * batch, _MAX_BATCH)
-        tools = [names[i] for i in rng.integers(len(names), size=n)]
-        xy = rng.uniform(0, [puzzle.width, puzzle.height], size=(n, 2))
-        drawn += n
-        a = _first_legal(puzzle, tools, xy)
-        if a is not None:
-            return a
-    raise RuntimeError(f"no legal placement found for {puzzle.name!r}")
+    return puzzle.action_space.sample_legal(rng, max_tries)

@@ -1,0 +1,219 @@
+r"""The configuration of the Bayesian-optimisation loop shared by Causal-PIK and the RBF ablation.
+
+:class:`CausalPIKConfig` is frozen and nested: where candidates come from
+(:class:`CandidateConfig`), how each attempt is deliberated (:class:`DeliberationConfig`), the GP
+(:class:`GPConfig`), the effect model (:class:`EffectsConfig`) and mental simulation
+(:class:`~pik_kernel.agents.mental.MentalConfig`, shared with SSUP). Any field may also be set by
+its own name: ``CausalPIKConfig.of(num_candidates=64, settle=None)``. The results behind each
+default are in ``docs/results.md``; the archived configurations in ``docs/results/MANIFEST.json``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, replace
+from typing import Any, ClassVar, Literal
+
+from pik_kernel.agents.checks import check_choice, check_int, check_real
+from pik_kernel.agents.mental import MentalConfig
+from pik_kernel.configs import replace_flat
+from pik_kernel.effects import EffectParams
+from puzzles.actions import UniformPrior
+from puzzles.families.vt.priors import ObjectPrior
+from puzzles.noise import NoiseParams
+
+__all__ = ["CandidateConfig", "CausalPIKConfig", "DeliberationConfig", "EffectsConfig",
+           "GPConfig"]
+
+
+def _default_prior() -> ObjectPrior:
+    return ObjectPrior(sigma=5.0, mode="extent", snap=60.0)
+
+
+def _scene_noise_only() -> NoiseParams:
+    return replace(NoiseParams(), collision_direction=0.0, collision_elasticity=0.0)
+
+
+@dataclass(frozen=True)
+class CandidateConfig:
+    r"""The GP's first data and the candidate actions the acquisition ranks.
+
+    Attributes:
+        num_prior: initial actions drawn from ``prior`` and scored mentally (not attempts):
+            the GP's first training data.
+        prior_samples: noisy mental rollouts per initial action (its score is their mean).
+        num_candidates: points of a scrambled Sobol sequence over the whole action space,
+            drawn once per episode.
+        snap: illegal Sobol points move to a legal action within this distance (the action
+            space's rule: onto the nearest surface for tool placements) instead of being
+            dropped; 0 drops them.
+        prior_candidates: candidates drawn from ``prior`` in addition to the Sobol points, so
+            that the acquisition also sees many actions where the prior says useful ones are.
+        prior: the action prior (SSUP's :class:`~puzzles.families.vt.priors.ObjectPrior` for
+            tool placements, or :class:`~puzzles.actions.UniformPrior`); an object prior on a
+            space it cannot sample falls back to the uniform one.
+    """
+
+    num_prior: int = 9
+    prior_samples: int = 1
+    num_candidates: int = 250
+    snap: float = 60.0
+    prior_candidates: int = 250
+    prior: ObjectPrior | UniformPrior = field(default_factory=_default_prior)
+
+    def __post_init__(self) -> None:
+        for name in ("num_prior", "prior_samples", "num_candidates"):
+            check_int(f"CandidateConfig.{name}", getattr(self, name))
+        check_int("CandidateConfig.prior_candidates", self.prior_candidates, low=0)
+        check_real("CandidateConfig.snap", self.snap)
+
+
+@dataclass(frozen=True)
+class DeliberationConfig:
+    r"""How the next attempt is chosen: rounds of "fit, rank by UCB, imagine the best".
+
+    Attributes:
+        num_top: candidates with the highest UCB simulated mentally per round.
+        mental_samples: noisy mental rollouts per simulated candidate (common noise samples
+            across the candidates of a round).
+        mental_rounds: rounds per attempt; the attempt executes the best mean simulated score
+            of all its rounds. 1 is the paper's loop.
+        first_mental_rounds: ``mental_rounds`` for the first attempt (``None``: the same), or a
+            sequence of them for the first attempts in turn (``(10, 3)``). The first attempt
+            weighs most in AUCCESS and its decision already pays for the candidates' effects.
+        learn_from_mental: add every mental estimate (action, mean simulated score) to the GP's
+            data, as the initial actions are (False: only real outcomes are added).
+        act_threshold: stop the rounds as soon as a simulated mean score reaches this (0.99:
+            "solved in every simulation"); ``inf`` never stops early.
+        beta: UCB exploration weight, ``mean + sqrt(beta) * std`` (BoTorch's convention).
+    """
+
+    num_top: int = 5
+    mental_samples: int = 3
+    mental_rounds: int = 1
+    first_mental_rounds: int | tuple[int, ...] | None = 20
+    learn_from_mental: bool = True
+    act_threshold: float = 0.99
+    beta: float = 2.0
+
+    def __post_init__(self) -> None:
+        for name in ("num_top", "mental_samples", "mental_rounds"):
+            check_int(f"DeliberationConfig.{name}", getattr(self, name))
+        first = self.first_mental_rounds
+        if isinstance(first, list):
+            object.__setattr__(self, "first_mental_rounds", tuple(first))
+        if not all(isinstance(r, int) and not isinstance(r, bool) and r >= 1
+                   for r in self._first_rounds()):
+            raise ValueError(f"DeliberationConfig.first_mental_rounds must be None, an integer "
+                             f">= 1 or a sequence of them, got {first!r}")
+        check_real("DeliberationConfig.beta", self.beta)
+        check_real("DeliberationConfig.act_threshold", self.act_threshold, low=-math.inf,
+                   finite=False)
+
+    def _first_rounds(self) -> tuple:
+        first = self.first_mental_rounds
+        return first if isinstance(first, tuple) else () if first is None else (first,)
+
+    def rounds(self, attempt: int) -> int:
+        r"""Rounds of mental simulation before ``attempt`` (1-based): ``first_mental_rounds``
+        in turn, then ``mental_rounds``."""
+        schedule = self._first_rounds()
+        return schedule[attempt - 1] if attempt <= len(schedule) else self.mental_rounds
+
+
+@dataclass(frozen=True)
+class GPConfig:
+    r"""The Gaussian process and its numerical safety net.
+
+    Attributes:
+        kernel_variant: ``"psd"`` or ``"paper"`` (see
+            :class:`~pik_kernel.kernels.PhysicsInformedKernel`).
+        jitter: Cholesky jitter of the robust retry after a failed fit.
+        robust_min_noise: lower bound of the (standardised) noise variance in that retry.
+        torch_threads: torch intra-op threads during an episode (restored after); ``None``
+            leaves torch's setting. The GP's matrices are tiny, and on a shared 2-core machine
+            thread synchronisation made a 10 x 10 Cholesky cost milliseconds, so 1.
+    """
+
+    kernel_variant: Literal["psd", "paper"] = "psd"
+    jitter: float = 1e-3
+    robust_min_noise: float = 1e-2
+    torch_threads: int | None = 1
+
+    def __post_init__(self) -> None:
+        check_choice("GPConfig.kernel_variant", self.kernel_variant, ("psd", "paper"))
+        check_real("GPConfig.jitter", self.jitter, strict=True)
+        check_real("GPConfig.robust_min_noise", self.robust_min_noise, strict=True)
+        check_int("GPConfig.torch_threads", self.torch_threads, allow_none=True)
+
+
+@dataclass(frozen=True)
+class EffectsConfig:
+    r"""The effect model the Causal-PIK kernel compares actions by.
+
+    Attributes:
+        model: the registered effect model (``"simulator"``: each candidate simulated in one
+            fixed noisy scene, an oracle stand-in for a learned predictor).
+        noise: the noise of that scene (``None``: the exact simulator); default SSUP's scene
+            noise with collision noise off, so that a run costs the same as an exact one.
+        params: the effect definition (threshold, window, horizon, scale, ...).
+    """
+
+    model: str = "simulator"
+    noise: NoiseParams | None = field(default_factory=_scene_noise_only)
+    params: EffectParams = field(default_factory=EffectParams)
+
+
+@dataclass(frozen=True)
+class CausalPIKConfig:
+    r"""Every number of the Bayesian-optimisation loop (shared by Causal-PIK and RBF-BO).
+
+    The defaults depart from the paper's loop (:meth:`paper`) where the paper leaves room: half
+    the candidates come from the object prior and are snapped onto surfaces, every mental
+    estimate joins the GP's data, the first attempt deliberates for up to 20 rounds, and mental
+    rollouts stop once their bodies are still (``docs/results.md`` has the measurements).
+
+    Attributes:
+        candidates: initial data and candidates (:class:`CandidateConfig`).
+        deliberation: the rounds before each attempt (:class:`DeliberationConfig`).
+        gp: the GP (:class:`GPConfig`).
+        effects: the effect model (:class:`EffectsConfig`, Causal-PIK only).
+        mental: mental simulation (:class:`~pik_kernel.agents.mental.MentalConfig`).
+    """
+
+    candidates: CandidateConfig = field(default_factory=CandidateConfig)
+    deliberation: DeliberationConfig = field(default_factory=DeliberationConfig)
+    gp: GPConfig = field(default_factory=GPConfig)
+    effects: EffectsConfig = field(default_factory=EffectsConfig)
+    mental: MentalConfig = field(default_factory=MentalConfig)
+
+    RENAMED: ClassVar[dict[str, str]] = {
+        "noise": "mental.noise", "candidate_snap": "candidates.snap",
+        "effect_noise": "effects.noise",
+        "effect_params": "effects.params", "effect_model": "effects.model"}
+
+    @classmethod
+    def of(cls, **fields: Any) -> CausalPIKConfig:
+        r"""The default config with fields set by their own names
+        (``CausalPIKConfig.of(num_candidates=64, settle=None)``)."""
+        return replace_flat(cls(), fields)
+
+    @classmethod
+    def paper(cls, **fields: Any) -> CausalPIKConfig:
+        r"""The paper's loop: 500 Sobol candidates with illegal ones dropped, the isotropic
+        50 px object prior, SSUP's mental noise run to the time limit, one round per attempt,
+        and only real outcomes added to the GP.
+
+        Args:
+            fields: fields to change from that configuration (by their own names).
+        """
+        base = dict(num_candidates=500, prior_candidates=0, candidate_snap=0.0,
+                    prior=ObjectPrior(), noise=NoiseParams(), learn_from_mental=False,
+                    first_mental_rounds=None, act_threshold=math.inf, settle=None)
+        return replace_flat(cls(), {**base, **fields})
+
+    def __post_init__(self) -> None:
+        pool = self.mental.scene_pool
+        if pool is not None and pool < self.deliberation.mental_samples:
+            raise ValueError(f"MentalConfig.scene_pool must be None or >= mental_samples "
+                             f"({self.deliberation.mental_samples}), got {pool!r}")

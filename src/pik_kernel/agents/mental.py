@@ -1,0 +1,67 @@
+r"""Mental simulation as Causal-PIK and SSUP both configure it: one shared config section.
+
+An agent imagines outcomes in a noisy copy of the puzzle (:class:`puzzles.noise.MentalSimulator`)
+and scores them (:func:`puzzles.score.mental_score`). :class:`MentalConfig` holds every knob of
+that: the noise, when a rollout may stop early, whether imagined worlds are conditioned on the
+no-action outcome, and how many noisy worlds an episode draws from.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field, replace
+
+from pik_kernel.agents.checks import check_int
+from puzzles.noise import MentalSimulator, NoiseParams
+from puzzles.puzzle import Puzzle
+from puzzles.rollout import SettleRule
+
+__all__ = ["MentalConfig", "mental_noise"]
+
+
+def mental_noise() -> NoiseParams:
+    r"""The agents' default mental noise: SSUP's, with the position noise halved (2.5 px for
+    static groups and for moving objects)."""
+    return replace(NoiseParams(), position_static=2.5, position_moving=2.5)
+
+
+@dataclass(frozen=True)
+class MentalConfig:
+    r"""How an agent imagines: the noisy mental simulator's settings.
+
+    Attributes:
+        noise: the simulator's noise (:class:`~puzzles.noise.NoiseParams`); default SSUP's with
+            the position noise halved (:func:`mental_noise`).
+        settle: stop a rollout's physics once every body has been still for a while
+            (:class:`~puzzles.rollout.SettleRule`; ``None``: run to the time limit). Collision
+            noise keeps resting contacts from ever sleeping, so without it most imagined
+            failures run the full time limit.
+        counterfactual: imagine only worlds where doing nothing fails, as it does in the real
+            one, and score each rollout against its own world's no-action rollout
+            (:func:`puzzles.score.imagined_score`).
+        scene_pool: draw the noisy worlds from a pool of this many per episode (each built
+            once) instead of fresh ones; ``None``: fresh worlds. How an agent draws from the
+            pool is the agent's (Causal-PIK: in turn; SSUP: at random).
+
+    Raises:
+        ValueError: a field of the wrong kind (names the field).
+    """
+
+    noise: NoiseParams = field(default_factory=mental_noise)
+    settle: SettleRule | None = field(default_factory=SettleRule)
+    counterfactual: bool = False
+    scene_pool: int | None = None
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.noise, NoiseParams):
+            raise ValueError(f"MentalConfig.noise must be a NoiseParams, got {self.noise!r}")
+        object.__setattr__(self, "settle", SettleRule.coerce(self.settle, "MentalConfig.settle"))
+        if not isinstance(self.counterfactual, bool):
+            raise ValueError(f"MentalConfig.counterfactual must be True or False, "
+                             f"got {self.counterfactual!r}")
+        object.__setattr__(self, "scene_pool", check_int("MentalConfig.scene_pool",
+                                                         self.scene_pool, allow_none=True))
+
+    def simulator(self, puzzle: Puzzle, seed: int) -> MentalSimulator:
+        r"""The episode's mental simulator of ``puzzle``."""
+        return MentalSimulator(puzzle, self.noise, seed=seed, settle=self.settle,
+                               condition_on_baseline=self.counterfactual)
