@@ -7,10 +7,10 @@ benchmark runner's worker processes, the command line) do not pay for importing 
 from importlib import import_module
 
 _EXPORTS = {
-    "CachedEffects": "pik_kernel.effects_protocol",
-    "EffectModel": "pik_kernel.effects_protocol",
-    "FunctionEffects": "pik_kernel.effects_protocol",
-    "LookupEffects": "pik_kernel.effects_protocol",
+    "CachedEffects": "pik_kernel.effects.cache",
+    "EffectModel": "pik_kernel.effects.protocol",
+    "FunctionEffects": "pik_kernel.effects.protocol",
+    "LookupEffects": "pik_kernel.effects.protocol",
     "PhysicsInformedKernel": "pik_kernel.kernels",
     "nearest_psd": "pik_kernel.kernels",
 }

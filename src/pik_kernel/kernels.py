@@ -1,7 +1,7 @@
 r"""The Causal-PIK physics-informed kernel (Parés-Morlans et al., ICML 2025).
 
 The kernel compares two actions by the causal effects a frozen effect model predicts for them
-(see :mod:`pik_kernel.effects_protocol`). Effects are ``batch_shape x n x D x s`` tensors: one
+(see :mod:`pik_kernel.effects.protocol`). Effects are ``batch_shape x n x D x s`` tensors: one
 ``s``-dimensional velocity-like change per dynamic object. Per object ``O`` a similarity
 ``sim_O(a, b) in [0, 1]`` combines the direction and the magnitude of the two effects; the
 similarities are averaged over the ``D`` objects to ``m(a, b)`` and the kernel is
@@ -52,7 +52,7 @@ from gpytorch.priors import Prior
 from linear_operator.operators import LinearOperator
 from torch import Tensor, nn
 
-from pik_kernel.effects_protocol import EffectModel, check_effects_shape, freeze_module
+from pik_kernel.effects.protocol import EffectModel, check_effects_shape, freeze_module
 
 __all__ = ["VARIANTS", "PhysicsInformedKernel", "nearest_psd"]
 
@@ -118,7 +118,7 @@ class PhysicsInformedKernel(Kernel):
     ) -> None:
         r"""
         Args:
-            effect_model: A frozen :class:`~pik_kernel.effects_protocol.EffectModel` mapping
+            effect_model: A frozen :class:`~pik_kernel.effects.protocol.EffectModel` mapping
                 ``batch_shape x n x d`` actions to ``batch_shape x n x D x s`` effects.
             variant: ``"psd"`` (default, PSD by construction) or ``"paper"`` (the paper's
                 equations; not PSD in general).

@@ -18,10 +18,24 @@ state then stands for the rest of the window), and ``e_O = 0`` when the displace
 ``horizon`` seconds are searched for the event (so that a short simulation of
 ``horizon + window`` seconds yields the same effects as the full 20 s rollout).
 
-:class:`SimulatorEffects` is an :class:`~pik_kernel.effects_protocol.EffectModel` whose
+Which state's change is taken is :attr:`EffectParams.state` (the keys of :data:`STATES`):
+
+* ``"velocity"`` (default, the paper's): ``e_O`` above, ``s = 2``;
+* ``"velocity+spin"``: ``e_O`` followed by the object's average angular velocity over the same
+  window, ``(theta_O(t_event + window) - theta_O(t_event)) / window`` (rad/s, 0 when the turn
+  is below ``min_rotation`` rad), ``s = 3``. It tells a lever tipped about its pivot (which
+  barely moves its centre) from one left alone.
+
+:class:`SimulatorEffects` is an :class:`~pik_kernel.effects.protocol.EffectModel` whose
 "prediction" is the simulator itself (exact, or the noisy mental simulator): an oracle, i.e. an
-upper bound of what a learned effect network could predict. Effects of actions it has seen are
-cached, and the effects of executed actions come from their real rollouts (:meth:`observe`).
+upper bound of what a learned effect network could predict. It simulates every row it is given
+(no cache: wrap it in :class:`~pik_kernel.effects.cache.CachedEffects`), and
+:meth:`SimulatorEffects.effects_of_rollout` reads the effects off a real rollout, for an
+executed action (:meth:`~pik_kernel.effects.cache.CachedEffects.override`).
+
+Caveat: the placed tool is found in a rollout by its name, :data:`TOOL` (the engine's
+:data:`puzzles.world.TOOL_NAME`), in :func:`placed_index` only: that is the one place to change
+when a family names its placed body otherwise.
 """
 
 from __future__ import annotations
@@ -36,11 +50,16 @@ from torch import Tensor
 
 from pik_kernel.action_space import ActionSpace, VTActionSpace
 from puzzles import Action, Puzzle, Rollout
+from puzzles.world import TOOL_NAME
 
-__all__ = ["TOOL", "EffectParams", "SimulatorEffects", "effects_from_rollout", "event_step"]
+__all__ = ["STATES", "TOOL", "EffectParams", "SimulatorEffects", "effects_from_rollout",
+           "event_step", "placed_index", "scaled_effects"]
 
-TOOL = "PLACED"
-"""Name of the placed tool in a rollout."""
+TOOL = TOOL_NAME
+"""Name of the placed tool in a rollout (read by :func:`placed_index` only)."""
+
+STATES: dict[str, int] = {"velocity": 2, "velocity+spin": 3}
+"""The effect definitions by :attr:`EffectParams.state`, and their effect dimension ``s``."""
 
 
 @dataclass(frozen=True)
@@ -58,6 +77,14 @@ class EffectParams:
             whole rollout). Short simulations run for ``horizon + window`` seconds.
         scale: Effects handed to the kernel are divided by this (px/s), so that a typical
             non-zero effect is of order one (the kernel's magnitude scale starts at 1).
+        state: Which state's change the effect is (a key of :data:`STATES`):
+            ``"velocity"`` (``s = 2``, the paper's) or ``"velocity+spin"`` (``s = 3``: the
+            angular velocity follows).
+        spin_scale: With ``"velocity+spin"``, the angular velocity handed to the kernel is
+            divided by this (rad/s): a ball of radius 30 px rolling at ``scale`` (100 px/s)
+            turns at about 3 rad/s, so both parts are of order one.
+        min_rotation: With ``"velocity+spin"``, turns over the window below this (rad) count
+            as no spin (the translational part keeps its own ``min_change``).
     """
 
     threshold: float = 100.0
@@ -66,14 +93,25 @@ class EffectParams:
     use_box_centres: bool = True
     horizon: float | None = 4.0
     scale: float = 100.0
+    state: str = "velocity"
+    spin_scale: float = 3.0
+    min_rotation: float = 0.1
 
     def __post_init__(self) -> None:
-        if self.window <= 0 or self.scale <= 0:
-            raise ValueError("window and scale must be positive")
-        if self.threshold < 0 or self.min_change < 0:
-            raise ValueError("threshold and min_change must be non-negative")
+        if self.window <= 0 or self.scale <= 0 or self.spin_scale <= 0:
+            raise ValueError("window, scale and spin_scale must be positive")
+        if self.threshold < 0 or self.min_change < 0 or self.min_rotation < 0:
+            raise ValueError("threshold, min_change and min_rotation must be non-negative")
         if self.horizon is not None and self.horizon < 0:
             raise ValueError("horizon must be non-negative or None")
+        if self.state not in STATES:
+            raise ValueError(f"EffectParams.state must be one of {', '.join(STATES)}, "
+                             f"got {self.state!r}")
+
+    @property
+    def effect_dim(self) -> int:
+        r"""``s``, the dimension of each object's effect under :attr:`state`."""
+        return STATES[self.state]
 
     @property
     def sim_time(self) -> float | None:
@@ -87,6 +125,14 @@ def _centres(rollout: Rollout, use_box_centres: bool) -> np.ndarray:
         b = rollout.boxes
         return (b[..., 0:2] + b[..., 2:4]) / 2.0
     return rollout.positions
+
+
+def placed_index(rollout: Rollout) -> int | None:
+    r"""Index of the placed tool among ``rollout.names``; ``None`` if no tool was placed.
+
+    The one place that knows how the placed body is named (:data:`TOOL`).
+    """
+    return rollout.index(TOOL) if TOOL in rollout.names else None
 
 
 def _step_seconds(rollout: Rollout) -> float:
@@ -108,7 +154,8 @@ def event_step(rollout: Rollout, object_names: Sequence[str], threshold: float =
     Returns:
         ``t_event``, an index into ``rollout.times``.
     """
-    if not rollout.legal or TOOL not in rollout.names or len(rollout.times) == 0:
+    tool = placed_index(rollout)
+    if not rollout.legal or tool is None or len(rollout.times) == 0:
         return 0
     c = _centres(rollout, use_box_centres)
     if horizon is not None:
@@ -117,7 +164,7 @@ def event_step(rollout: Rollout, object_names: Sequence[str], threshold: float =
     idx = [rollout.index(n) for n in object_names]
     if not idx:
         return 0
-    dist = np.linalg.norm(c[:, idx] - c[:, [rollout.index(TOOL)]], axis=-1)  # T x D
+    dist = np.linalg.norm(c[:, idx] - c[:, [tool]], axis=-1)  # T x D
     steps = dist.argmin(axis=0)  # earliest closest approach per object
     close = dist[steps, np.arange(len(idx))] < threshold
     return int(steps[close].min()) if close.any() else 0
@@ -125,8 +172,8 @@ def event_step(rollout: Rollout, object_names: Sequence[str], threshold: float =
 
 def effects_from_rollout(rollout: Rollout, object_names: Sequence[str], threshold: float = 100.0,
                          window: float = 2.0, min_change: float = 10.0,
-                         use_box_centres: bool = True,
-                         horizon: float | None = None) -> np.ndarray:
+                         use_box_centres: bool = True, horizon: float | None = None,
+                         state: str = "velocity", min_rotation: float = 0.1) -> np.ndarray:
     r"""The causal effects of an action on each dynamic object, from its rollout.
 
     Args:
@@ -134,45 +181,77 @@ def effects_from_rollout(rollout: Rollout, object_names: Sequence[str], threshol
         object_names: The ``D`` dynamic objects, in the order of the output rows.
         threshold: See :func:`event_step` (px).
         window: Seconds after the event over which the effect is taken.
-        min_change: Displacements (px) over the window below this give a zero effect.
+        min_change: Displacements (px) over the window below this give a zero velocity.
         use_box_centres: Box centres (True) or body positions.
         horizon: See :func:`event_step`.
+        state: A key of :data:`STATES` (see :class:`EffectParams`).
+        min_rotation: With ``"velocity+spin"``, turns (rad) below this give a zero spin.
 
     Returns:
-        A ``D x 2`` array of effects, px/s (unscaled).
+        A ``D x s`` array of effects (``s = STATES[state]``): px/s, then rad/s (unscaled).
     """
     D = len(object_names)
-    out = np.zeros((D, 2))
-    if not rollout.legal or TOOL not in rollout.names or len(rollout.times) == 0 or D == 0:
+    out = np.zeros((D, STATES[state]))
+    if not rollout.legal or placed_index(rollout) is None or len(rollout.times) == 0 or D == 0:
         return out
     t0 = event_step(rollout, object_names, threshold, use_box_centres, horizon)
     t1 = min(t0 + int(round(window / _step_seconds(rollout))), len(rollout.times) - 1)
-    c = _centres(rollout, use_box_centres)[:, [rollout.index(n) for n in object_names]]
+    idx = [rollout.index(n) for n in object_names]
+    c = _centres(rollout, use_box_centres)[:, idx]
     change = c[t1] - c[t0]  # D x 2
     moved = np.linalg.norm(change, axis=-1) >= min_change
-    out[moved] = change[moved] / window
+    out[moved, :2] = change[moved] / window
+    if state == "velocity+spin":
+        turn = rollout.angles[t1, idx] - rollout.angles[t0, idx]  # D; angles are unwrapped
+        spun = np.abs(turn) >= min_rotation
+        out[spun, 2] = turn[spun] / window
     return out
+
+
+def scaled_effects(rollout: Rollout, object_names: Sequence[str],
+                   params: EffectParams) -> np.ndarray:
+    r"""The effects of :func:`effects_from_rollout` under ``params``, scaled for the kernel.
+
+    Args:
+        rollout: The action's rollout.
+        object_names: The ``D`` dynamic objects.
+        params: The effect definition; velocities are divided by ``params.scale``, a spin by
+            ``params.spin_scale``.
+
+    Returns:
+        A ``D x s`` array, ``s = params.effect_dim``.
+    """
+    p = params
+    e = effects_from_rollout(rollout, object_names, p.threshold, p.window, p.min_change,
+                             p.use_box_centres, p.horizon, p.state, p.min_rotation)
+    if p.state == "velocity":
+        return e / p.scale
+    return e / np.array([p.scale, p.scale] + [p.spin_scale] * (p.effect_dim - 2))
+
+
 
 
 def _simulate_chunk(model: SimulatorEffects, actions: list[Action]) -> np.ndarray:
     """Scaled effects of legal actions, in a worker process."""
     if not actions:
-        return np.zeros((0, model.num_objects, 2))
+        return np.zeros((0, model.num_objects, model.effect_dim))
     return np.stack([model._effects(model.simulate(a)) for a in actions])
 
 
 class SimulatorEffects:
     r"""An effect model that simulates each action (an oracle effect predictor).
 
-    Implements :class:`~pik_kernel.effects_protocol.EffectModel`: it maps
-    ``batch_shape x n x d`` encoded actions to ``batch_shape x n x D x 2`` effects, ``D`` the
-    puzzle's dynamic objects, divided by ``params.scale``. Each new action row is decoded,
-    simulated for ``max_time`` seconds (exactly, or in the noisy mental simulator when ``noise``
-    is given, always on the same noise sample so that effects are a deterministic function of
-    the action) and reduced to effects by :func:`effects_from_rollout`. Results are cached per
-    row (keyed on the row's float64 bytes): a kernel evaluated repeatedly never re-simulates.
-    Illegal actions have zero effects. :meth:`observe` stores the effects of an executed action
-    from its real rollout, overriding the cache.
+    Implements :class:`~pik_kernel.effects.protocol.RolloutEffects`: it maps
+    ``batch_shape x n x d`` encoded actions to ``batch_shape x n x D x s`` effects, ``D`` the
+    puzzle's dynamic objects and ``s = params.effect_dim``, scaled as in
+    :func:`scaled_effects`. Each action row is decoded, simulated for ``max_time`` seconds
+    (exactly, or in the noisy mental simulator when ``noise`` is given, always on the same noise
+    sample so that effects are a deterministic function of the action) and reduced to effects
+    by :func:`effects_from_rollout`. Illegal actions have zero effects.
+
+    Caveat: it caches nothing, so every call simulates every row it is given (a repeated row
+    too); wrap it in :class:`~pik_kernel.effects.cache.CachedEffects` before handing it to a
+    kernel, which evaluates the same actions over and over.
 
     Args:
         puzzle: The puzzle.
@@ -185,16 +264,13 @@ class SimulatorEffects:
         max_time: Simulated seconds per action. Default ``params.horizon + params.window``
             (6 s with the defaults): long enough to find any event within the horizon and the
             window after it; the full time limit if ``params.horizon`` is None.
-        n_jobs: Processes (joblib) that simulate a batch of at least ``parallel_min`` new
+        n_jobs: Processes (joblib) that simulate a batch of at least ``parallel_min`` legal
             actions; 1 (default) simulates in process.
         parallel_min: Smallest batch worth sending to worker processes.
 
     Attributes:
         simulations: Number of actions simulated so far.
-        hits: Number of rows answered from the cache.
     """
-
-    effect_dim = 2
 
     def __init__(self, puzzle: Puzzle, space: ActionSpace | None = None,
                  params: EffectParams | None = None, noise: Any = None, seed: int = 0,
@@ -221,27 +297,20 @@ class SimulatorEffects:
             from puzzles.noise import MentalSimulator
 
             self._mental = MentalSimulator(self.short, noise, seed=self.seed)
-        self._cache: dict[bytes, np.ndarray] = {}
         self.simulations = 0
-        self.hits = 0
+
+    @property
+    def effect_dim(self) -> int:
+        r"""``s``, from the effect definition (:attr:`EffectParams.effect_dim`)."""
+        return self.params.effect_dim
 
     def __repr__(self) -> str:
         kind = "exact" if self.noise is None else "noisy"
         return (f"SimulatorEffects({self.puzzle.name!r}, {kind}, D={self.num_objects}, "
-                f"max_time={self.max_time:g}, cached={len(self._cache)})")
-
-    def __len__(self) -> int:
-        return len(self._cache)
-
-    @staticmethod
-    def _keys(flat: np.ndarray) -> list[bytes]:
-        return [r.tobytes() for r in np.ascontiguousarray(flat, dtype=np.float64)]
+                f"s={self.effect_dim}, max_time={self.max_time:g})")
 
     def _effects(self, rollout: Rollout) -> np.ndarray:
-        p = self.params
-        e = effects_from_rollout(rollout, self.objects, p.threshold, p.window, p.min_change,
-                                 p.use_box_centres, p.horizon)
-        return e / p.scale
+        return scaled_effects(rollout, self.objects, self.params)
 
     def simulate(self, action: Action) -> Rollout:
         r"""The short (``max_time``) rollout the model computes effects from."""
@@ -251,15 +320,15 @@ class SimulatorEffects:
         return self.short.run(action)
 
     def effects_of(self, actions: Sequence[Any]) -> np.ndarray:
-        r"""Effects of actions, bypassing the cache.
+        r"""Effects of decoded actions.
 
         Args:
             actions: ``m`` actions.
 
         Returns:
-            An ``m x D x 2`` array of scaled effects.
+            An ``m x D x s`` array of scaled effects.
         """
-        out = np.zeros((len(actions), self.num_objects, 2))
+        out = np.zeros((len(actions), self.num_objects, self.effect_dim))
         legal = np.flatnonzero(self.space.legal_mask(actions))
         todo = [actions[i] for i in legal]
         if self.n_jobs != 1 and len(todo) >= self.parallel_min:
@@ -269,7 +338,7 @@ class SimulatorEffects:
             chunks = [todo[k::jobs] for k in range(jobs)]
             parts = Parallel(n_jobs=jobs)(delayed(_simulate_chunk)(self, ch) for ch in chunks)
             self.simulations += len(todo)
-            res = np.zeros((len(todo), self.num_objects, 2))
+            res = np.zeros((len(todo), self.num_objects, self.effect_dim))
             for k, part in enumerate(parts):
                 res[k::jobs] = part
             out[legal] = res
@@ -278,60 +347,27 @@ class SimulatorEffects:
             out[i] = self._effects(self.simulate(a))
         return out
 
-    def __getstate__(self) -> dict:
-        state = self.__dict__.copy()
-        state["_cache"] = {}  # workers need the simulator, not the cache
-        return state
+    def effects_of_rollout(self, rollout: Rollout) -> Tensor:
+        r"""The ``D x s`` scaled effects of a rollout (float64), e.g. an executed action's.
+
+        Args:
+            rollout: A rollout in the real puzzle (any length; the event is searched within
+                ``params.horizon`` as for simulated actions).
+        """
+        return torch.from_numpy(self._effects(rollout))
 
     def __call__(self, X: Tensor) -> Tensor:
-        r"""Effects of encoded actions.
+        r"""Effects of encoded actions (every row simulated; see the class caveat).
 
         Args:
             X: A ``batch_shape x n x d`` tensor of encoded actions.
 
         Returns:
-            A ``batch_shape x n x D x 2`` tensor of scaled effects (dtype and device of ``X``).
+            A ``batch_shape x n x D x s`` tensor of scaled effects (dtype and device of ``X``).
         """
-        shape = X.shape[:-1] + torch.Size([self.num_objects, 2])
+        shape = X.shape[:-1] + torch.Size([self.num_objects, self.effect_dim])
         flat = X.detach().reshape(-1, X.shape[-1]).cpu().double().numpy()
-        keys = self._keys(flat)
-        missing: dict[bytes, int] = {}
-        for i, k in enumerate(keys):
-            if k not in self._cache and k not in missing:
-                missing[k] = i
-        if missing:
-            rows = flat[list(missing.values())]
-            new = self.effects_of(self.space.decode(torch.from_numpy(rows)))
-            for k, e in zip(missing, new, strict=True):
-                self._cache[k] = e
-        self.hits += len(keys) - len(missing)
-        if not keys:
+        if not len(flat):
             return X.new_zeros(shape)
-        out = np.stack([self._cache[k] for k in keys])
+        out = self.effects_of(self.space.decode(torch.from_numpy(flat)))
         return torch.from_numpy(out).to(dtype=X.dtype, device=X.device).reshape(shape)
-
-    def prefetch(self, X: Tensor) -> None:
-        r"""Compute (and cache) the effects of ``n x d`` encoded actions ahead of use."""
-        self(X.reshape(-1, X.shape[-1]))
-
-    def observe(self, action: Any, rollout: Rollout, x: Tensor | None = None) -> np.ndarray:
-        r"""Record the effects of an executed action from its real rollout.
-
-        Args:
-            action: The executed action.
-            rollout: Its rollout in the real puzzle (any length; the event is searched within
-                ``params.horizon`` as for simulated actions).
-            x: The action's encoded ``d`` row, if already known (default: encode ``action``).
-
-        Returns:
-            The ``D x 2`` scaled effects now cached for the action.
-        """
-        if x is None:
-            x = self.space.encode_one(action)
-        e = self._effects(rollout)
-        self._cache[self._keys(x.detach().reshape(1, -1).cpu().double().numpy())[0]] = e
-        return e
-
-    def clear(self) -> None:
-        r"""Forget every cached effect."""
-        self._cache.clear()

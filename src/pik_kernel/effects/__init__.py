@@ -1,0 +1,49 @@
+r"""Effect models: actions to their predicted per-object causal effects.
+
+One idea per module:
+
+* :mod:`~pik_kernel.effects.protocol`: the :class:`EffectModel` and :class:`RolloutEffects`
+  protocols (``batch_shape x n x d`` actions to ``batch_shape x n x D x s`` effects), shape
+  checks, freezing, and the small :class:`FunctionEffects` and :class:`LookupEffects`;
+* :mod:`~pik_kernel.effects.cache`: :class:`CachedEffects`, the one cache (memoises any model
+  per action row; :meth:`~CachedEffects.override` records an executed action's real effects);
+* :mod:`~pik_kernel.effects.simulator`: the Causal-PIK effect definition (:class:`EffectParams`,
+  :func:`event_step`, :func:`effects_from_rollout`) and :class:`SimulatorEffects`, the oracle
+  model that simulates every action;
+* :mod:`~pik_kernel.effects.registry`: models by name (:func:`make_effect_model`).
+
+An agent builds and uses one as::
+
+    effects = CachedEffects(make_effect_model("simulator", puzzle, space, params=params,
+                                              seed=seed, noise=noise))
+    effects.prefetch(candidates_X)                                  # n x d
+    kernel = PhysicsInformedKernel(effects)
+    effects.override(x, effects.model.effects_of_rollout(rollout))  # an executed action
+
+Names are imported on first use, so that the kernel's modules (``protocol``, ``cache``) never
+import :mod:`puzzles` or the simulator.
+"""
+
+from importlib import import_module
+
+_EXPORTS = {
+    **dict.fromkeys(("CachedEffects",), "cache"),
+    **dict.fromkeys(("EffectModel", "FunctionEffects", "LookupEffects", "RolloutEffects",
+                     "check_effects_shape", "freeze_module"), "protocol"),
+    **dict.fromkeys(("EFFECT_MODELS", "make_effect_model"), "registry"),
+    **dict.fromkeys(("STATES", "TOOL", "EffectParams", "SimulatorEffects",
+                     "effects_from_rollout", "event_step", "placed_index", "scaled_effects"),
+                    "simulator"),
+}
+
+__all__ = sorted(_EXPORTS)
+
+
+def __getattr__(name: str):
+    if name in _EXPORTS:
+        return getattr(import_module(f"{__name__}.{_EXPORTS[name]}"), name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    return sorted([*globals(), *_EXPORTS])

@@ -1,0 +1,168 @@
+r"""Memoising an effect model: the package's one effect cache.
+
+:class:`CachedEffects` wraps any :class:`~pik_kernel.effects.protocol.EffectModel` and keys
+every action row on its dtype and exact bytes, so a kernel evaluated again and again on the
+same candidates (every fit, every acquisition) computes each candidate's effects once. It is
+also where an agent records what it *observed*: :meth:`CachedEffects.override` makes the
+effects of one action row those of its real rollout, whatever the wrapped model predicts.
+"""
+
+from __future__ import annotations
+
+from collections import OrderedDict
+from typing import Any
+
+import torch
+from torch import Tensor, nn
+
+from pik_kernel.effects.protocol import EffectModel, check_effects_shape, freeze_module
+
+__all__ = ["CachedEffects"]
+
+Key = tuple[str, bytes]
+
+
+def _row_keys(flat: Tensor) -> list[Key]:
+    r"""Cache keys of ``m x d`` action rows: the dtype and the raw bytes of each row."""
+    rows = flat.detach().cpu().contiguous()
+    tag = str(rows.dtype)
+    return [(tag, r.tobytes()) for r in rows.view(torch.uint8).numpy()]
+
+
+class CachedEffects(nn.Module):
+    r"""Memoise an effect model on the exact bytes of each action row.
+
+    Every action row (the last dimension of ``batch_shape x n x d`` actions) is keyed on its
+    dtype and raw bytes, so only rows never seen before are sent to the wrapped model, in one
+    batched ``m x d`` call (each distinct row once, in order of first appearance). The output
+    is ``batch_shape x n x D x s`` with ``D`` and ``s`` the wrapped model's.
+
+    Caveats:
+
+    * Two rows that differ in any bit (including ``0.0`` vs ``-0.0``, or the same values in
+      another dtype) are different keys: query with the dtype the rows were cached in.
+    * Cached effects are detached (constants), in the dtype the wrapped model returned them;
+      the result is moved to the device of the actions but not cast.
+    * The wrapped model is assumed frozen; if it is an ``nn.Module`` it is frozen here (no
+      parameter requires grad, eval mode). Call :meth:`clear` if it ever changes (that also
+      forgets every :meth:`override`).
+    * With ``max_size``, overridden rows may be evicted like any other, after which the model's
+      prediction is used again; leave ``max_size=None`` when overrides must persist.
+
+    Example:
+        >>> cached = CachedEffects(FunctionEffects(fn, num_objects=2))
+        >>> cached.prefetch(candidates)               # n x d: each row computed once
+        >>> cached.override(x_executed, observed)     # D x s: the real rollout's effects win
+
+    Attributes:
+        model: The wrapped effect model.
+        hits: Number of action rows answered from the cache.
+        misses: Number of action rows sent to the wrapped model.
+    """
+
+    def __init__(self, model: EffectModel, max_size: int | None = None) -> None:
+        r"""
+        Args:
+            model: The effect model to memoise.
+            max_size: Keep at most this many rows (least recently used are evicted);
+                ``None`` (default) keeps everything.
+        """
+        super().__init__()
+        if not isinstance(model, EffectModel):
+            raise TypeError("model must satisfy the EffectModel protocol.")
+        if max_size is not None and max_size < 1:
+            raise ValueError("max_size must be positive or None.")
+        if isinstance(model, nn.Module):
+            freeze_module(model)
+        self.model = model
+        self.num_objects = int(model.num_objects)
+        self.effect_dim = int(model.effect_dim)
+        self.max_size = max_size
+        self._cache: OrderedDict[Key, Tensor] = OrderedDict()
+        self.hits = 0
+        self.misses = 0
+
+    def __len__(self) -> int:
+        return len(self._cache)
+
+    def clear(self) -> None:
+        r"""Empty the cache (overrides included) and reset the hit/miss counters."""
+        self._cache.clear()
+        self.hits = 0
+        self.misses = 0
+
+    def train(self, mode: bool = True) -> CachedEffects:
+        r"""Set the training flag of this wrapper; a wrapped module always stays in eval mode."""
+        super().train(mode)
+        if isinstance(self.model, nn.Module):
+            self.model.eval()
+        return self
+
+    def _evict(self, keys: list[Key]) -> None:
+        r"""Mark ``keys`` most recently used and drop the oldest rows beyond ``max_size``."""
+        if self.max_size is None:
+            return
+        for k in keys:
+            if k in self._cache:
+                self._cache.move_to_end(k)
+        while len(self._cache) > self.max_size:
+            self._cache.popitem(last=False)
+
+    def forward(self, actions: Tensor) -> Tensor:
+        r"""Effects of ``actions``: ``batch_shape x n x d -> batch_shape x n x D x s``."""
+        batch = actions.shape[:-1]
+        flat = actions.reshape(-1, actions.shape[-1])
+        out_shape = batch + torch.Size([self.num_objects, self.effect_dim])
+        if flat.shape[0] == 0:
+            return actions.new_zeros(out_shape)
+        keys = _row_keys(flat)
+        missing: dict[Key, int] = {}
+        for i, key in enumerate(keys):
+            if key not in self._cache and key not in missing:
+                missing[key] = i
+        if missing:
+            rows = flat[list(missing.values())].detach()
+            new = check_effects_shape(self.model(rows), rows, self).detach()
+            for j, key in enumerate(missing):
+                self._cache[key] = new[j]
+        self.misses += len(missing)
+        self.hits += len(keys) - len(missing)
+        result = torch.stack([self._cache[k] for k in keys]).to(actions.device)
+        self._evict(keys)
+        return result.reshape(out_shape)
+
+    def prefetch(self, actions: Tensor) -> None:
+        r"""Compute (and cache) the effects of ``batch_shape x n x d`` actions ahead of use."""
+        self(actions.reshape(-1, actions.shape[-1]))
+
+    def override(self, action: Tensor, effects: Any) -> Tensor:
+        r"""Make ``effects`` the effects of one action row, whatever the model predicts.
+
+        Used for "the executed action's effects are taken from its real rollout": pass the
+        row the action is encoded as and, e.g., ``model.effects_of_rollout(rollout)``
+        (:class:`~pik_kernel.effects.protocol.RolloutEffects`).
+
+        Args:
+            action: The action's ``d`` row (any shape with ``d`` elements), in the dtype later
+                queries use (the key is the dtype and the bytes).
+            effects: Its ``D x s`` effects (tensor or array).
+
+        Returns:
+            The ``D x s`` effects now cached for the row (detached, in the row's dtype if it
+            is a floating dtype).
+        """
+        row = action.detach().reshape(1, -1)
+        shape = torch.Size([self.num_objects, self.effect_dim])
+        value = torch.as_tensor(effects).detach().clone()
+        if value.shape != shape:
+            raise ValueError(f"override expects D x s = {tuple(shape)} effects, "
+                             f"got {tuple(value.shape)}")
+        if row.is_floating_point():
+            value = value.to(dtype=row.dtype)
+        key = _row_keys(row)[0]
+        self._cache[key] = value
+        self._evict([key])
+        return value
+
+    def extra_repr(self) -> str:
+        return f"size={len(self._cache)}, max_size={self.max_size}"

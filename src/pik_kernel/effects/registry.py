@@ -1,0 +1,63 @@
+r"""Effect models by name, so an agent or a benchmark can pick one from its config.
+
+A factory in :data:`EFFECT_MODELS` is called as
+
+    factory(puzzle, space, params=params, seed=seed, **options)
+
+with the puzzle, its :class:`~pik_kernel.action_space.ActionSpace` (to decode ``n x d`` rows into
+actions), the effect definition :class:`~pik_kernel.effects.simulator.EffectParams` (``D`` comes
+from the puzzle, ``s`` from ``params.effect_dim``) and a seed, plus the model's own keyword
+options; it returns a :class:`~pik_kernel.effects.protocol.RolloutEffects` (an effect model that
+can also read an executed action's effects off its real rollout). The model is plain: wrap it
+in :class:`~pik_kernel.effects.cache.CachedEffects` for use in a kernel.
+
+Registered: ``"simulator"`` (:class:`~pik_kernel.effects.simulator.SimulatorEffects`; options
+``noise``, ``max_time``, ``n_jobs``, ``parallel_min``). A learned dynamics network registers as
+``"learned"`` with the same call, e.g. ``EFFECT_MODELS["learned"] = LearnedEffects`` with
+``LearnedEffects(puzzle, space, params=..., seed=..., checkpoint=...)``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any
+
+from pik_kernel.action_space import ActionSpace
+from pik_kernel.effects.protocol import RolloutEffects
+from pik_kernel.effects.simulator import EffectParams, SimulatorEffects
+from puzzles import Puzzle
+
+__all__ = ["EFFECT_MODELS", "make_effect_model"]
+
+EffectFactory = Callable[..., RolloutEffects]
+
+EFFECT_MODELS: dict[str, EffectFactory] = {"simulator": SimulatorEffects}
+"""Effect-model factories by name (see the module docstring for the call)."""
+
+
+def make_effect_model(name: str, puzzle: Puzzle, space: ActionSpace,
+                      params: EffectParams | None = None, seed: int = 0,
+                      **options: Any) -> RolloutEffects:
+    r"""Build the effect model registered as ``name`` (uncached).
+
+    Args:
+        name: A key of :data:`EFFECT_MODELS`.
+        puzzle: The puzzle.
+        space: Its action space (decodes ``batch_shape x n x d`` rows into actions).
+        params: The effect definition (default :class:`EffectParams`).
+        seed: The episode seed (e.g. the simulator's fixed noisy scene).
+        **options: The model's own options (``"simulator"``: ``noise``, ``max_time``,
+            ``n_jobs``, ``parallel_min``).
+
+    Returns:
+        The model, mapping ``batch_shape x n x d`` actions to ``batch_shape x n x D x s``
+        effects.
+
+    Raises:
+        ValueError: ``name`` is not registered.
+    """
+    factory = EFFECT_MODELS.get(name)
+    if factory is None:
+        raise ValueError(f"unknown effect model {name!r}; known: {', '.join(sorted(EFFECT_MODELS))}")
+    return factory(puzzle, space, params=params if params is not None else EffectParams(),
+                   seed=seed, **options)
