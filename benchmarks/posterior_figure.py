@@ -59,7 +59,7 @@ def main(argv: list[str] | None = None) -> None:
             stats = ", ".join(f"{t} [{np.nanmin(m.mean):.2f}, {np.nanmax(m.mean):.2f}]"
                               for t, m in by_tool.items())
             print(f"  {k}: mean range per tool: {stats}")
-        print(f"  {effects.simulations} effect simulations; wrote {path} "
+        print(f"  {effects.model.simulations} effect simulations; wrote {path} "
               f"in {time.perf_counter() - t0:.1f} s", flush=True)
 
 

@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import importlib
+import sys
+
 import numpy as np
 import pytest
 import torch
@@ -9,14 +12,18 @@ from gpytorch.kernels import ScaleKernel
 
 from pik_kernel.action_space import VTActionSpace
 from pik_kernel.agents import CausalPIKAgent, CausalPIKConfig, Episode, RBFBOAgent
-from pik_kernel.agents import causal_pik as causal_pik_module
+from pik_kernel import gp as gp_module
 from pik_kernel.effects import (
+    EFFECT_MODELS,
+    CachedEffects,
     EffectParams,
     SimulatorEffects,
     effects_from_rollout,
     event_step,
+    make_effect_model,
+    placed_index,
 )
-from pik_kernel.effects_protocol import EffectModel
+from pik_kernel.effects.protocol import EffectModel, RolloutEffects
 from pik_kernel.kernels import PhysicsInformedKernel
 from puzzles import Action, Rollout
 from puzzles.families.vt.library import load_puzzle
@@ -32,14 +39,16 @@ def basic():
 
 
 def synthetic(tracks: dict[str, np.ndarray], dt: float = 0.1, status: str = "unsolved",
-              half: float = 5.0) -> Rollout:
-    """A hand-built rollout: ``T x 2`` centre tracks per name, boxes of half-size ``half``."""
+              half: float = 5.0, angles: dict[str, np.ndarray] | None = None) -> Rollout:
+    """A hand-built rollout: ``T x 2`` centre tracks per name, boxes of half-size ``half``,
+    ``T`` angle tracks per name in ``angles`` (0 for the others)."""
     names = list(tracks)
     pos = np.stack([tracks[n] for n in names], axis=1).astype(float)
     boxes = np.concatenate([pos - half, pos + half], axis=-1)
     T = len(pos)
+    ang = np.stack([(angles or {}).get(n, np.zeros(T)) for n in names], axis=1).astype(float)
     return Rollout(None, status, time=dt * (T - 1), names=names, times=np.arange(T) * dt,
-                   positions=pos, boxes=boxes)
+                   positions=pos, boxes=boxes, angles=ang)
 
 
 # ---- effects of hand-built rollouts --------------------------------------------------------
@@ -90,6 +99,32 @@ def test_min_change_zeroes_small_displacements():
 def test_illegal_or_toolless_rollouts_have_zero_effects(basic):
     assert np.all(effects_from_rollout(Rollout(ON_BALL, "illegal"), ["Ball"]) == 0)
     assert np.all(effects_from_rollout(basic.baseline, ["Ball"]) == 0)  # no tool placed
+    assert placed_index(basic.baseline) is None
+    spin = effects_from_rollout(basic.baseline, ["Ball"], state="velocity+spin")
+    assert spin.shape == (1, 3) and np.all(spin == 0)
+
+
+def test_spin_state_adds_the_angular_velocity():
+    T = 61
+    tool = np.tile([100.0, 250.0], (T, 1))
+    lever = np.tile([100.0, 200.0], (T, 1))  # turns about its centre after the event
+    turn = np.zeros(T)
+    turn[10:] = np.linspace(0.0, 3.0, T - 10)  # 3 rad over 5 s: 0.6 rad/s
+    still = np.tile([120.0, 180.0], (T, 1))  # close to the tool, never moves or turns
+    r = synthetic({"Lever": lever, "Still": still, "PLACED": tool},
+                  angles={"Lever": turn, "PLACED": np.linspace(0.0, 9.0, T)})
+    assert placed_index(r) == 2
+    e = effects_from_rollout(r, ["Lever", "Still"], state="velocity+spin")
+    t0 = event_step(r, ["Lever", "Still"])
+    want = (turn[t0 + 20] - turn[t0]) / 2.0
+    np.testing.assert_allclose(e, [[0.0, 0.0, want], [0.0, 0.0, 0.0]])  # no translation
+    np.testing.assert_array_equal(effects_from_rollout(r, ["Lever", "Still"]), 0.0)
+    assert np.all(effects_from_rollout(r, ["Lever"], state="velocity+spin",
+                                       min_rotation=10.0) == 0)  # a small turn is no spin
+    with pytest.raises(ValueError, match="state"):
+        EffectParams(state="spin")
+    with pytest.raises(ValueError, match="spin_scale"):
+        EffectParams(spin_scale=0.0)
 
 
 # ---- effects of real Basic rollouts --------------------------------------------------------
@@ -123,7 +158,7 @@ def test_body_positions_instead_of_box_centres(basic):
 def test_simulator_effects_protocol_and_cache(basic, monkeypatch):
     space = VTActionSpace(basic)
     model = SimulatorEffects(basic, space)
-    assert isinstance(model, EffectModel)
+    assert isinstance(model, EffectModel) and isinstance(model, RolloutEffects)
     assert (model.num_objects, model.effect_dim) == (1, 2)
     assert model.max_time == pytest.approx(6.0)
     X = space.encode([ON_BALL, FAR, Action("obj1", 100.0, 215.0)])  # last one is illegal
@@ -131,15 +166,18 @@ def test_simulator_effects_protocol_and_cache(basic, monkeypatch):
     original = model.short.run
     monkeypatch.setattr(model.short, "run", lambda a, *k, **kw: calls.append(a) or
                         original(a, *k, **kw))
-    E = model(X.unsqueeze(0))
+    cached = CachedEffects(model)
+    E = cached(X.unsqueeze(0))
     assert E.shape == (1, 3, 1, 2) and E.dtype == X.dtype
     assert len(calls) == 2  # the illegal action is never simulated
     assert E[0, 0, 0, 0] > 0 and torch.all(E[0, 1:] == 0)
     full = effects_from_rollout(basic.run(ON_BALL), ["Ball"], horizon=4.0) / 100.0
     np.testing.assert_allclose(E[0, 0].numpy(), full, atol=1e-9)  # short run = full run
-    E2 = model(X.expand(4, 3, 3))  # batched, repeated rows: all from the cache
+    E2 = cached(X.expand(4, 3, 3))  # batched, repeated rows: all from the cache
     assert len(calls) == 2 and model.simulations == 2
     assert torch.equal(E2[2], E[0])
+    assert torch.equal(model(X[:1]), E[0, :1])  # the plain model simulates again, the same
+    assert len(calls) == 3
 
 
 def test_parallel_effects_match_serial(basic):
@@ -151,14 +189,53 @@ def test_parallel_effects_match_serial(basic):
     assert parallel.simulations == len(X)
 
 
-def test_observe_overrides_the_cache(basic):
+def test_a_real_rollout_overrides_the_cache(basic):
     space = VTActionSpace(basic)
-    model = SimulatorEffects(basic, space, params=EffectParams(scale=10.0))
+    model = CachedEffects(SimulatorEffects(basic, space, params=EffectParams(scale=10.0)))
     x = space.encode([ON_BALL])
     before = model(x)
-    e = model.observe(ON_BALL, basic.run(FAR), x[0])  # pretend the real run went elsewhere
-    assert np.all(e == 0)
+    # pretend the real run went elsewhere
+    e = model.override(x[0], model.model.effects_of_rollout(basic.run(FAR)))
+    assert torch.all(e == 0) and e.dtype == x.dtype
     assert torch.all(model(x) == 0) and not torch.all(before == 0)
+    assert model.model.simulations == 1
+
+
+def test_registry_builds_models_by_name(basic):
+    space = VTActionSpace(basic)
+    model = make_effect_model("simulator", basic, space, params=EffectParams(scale=10.0),
+                              seed=3, max_time=5.0)
+    assert isinstance(model, SimulatorEffects) and isinstance(model, RolloutEffects)
+    assert (model.seed, model.max_time, model.params.scale) == (3, 5.0, 10.0)
+    assert set(EFFECT_MODELS) == {"simulator"}
+    with pytest.raises(ValueError, match="unknown effect model 'learned'; known: simulator"):
+        make_effect_model("learned", basic, space)
+
+
+def test_spin_effects_through_the_kernel(basic):
+    space = VTActionSpace(basic)
+    _, X = space.sobol_candidates(24, seed=0)
+    X = torch.cat([space.encode([ON_BALL]), X])
+    spin = CachedEffects(SimulatorEffects(basic, space, EffectParams(state="velocity+spin")))
+    assert spin.effect_dim == 3
+    E = spin(X)
+    assert E.shape == (len(X), 1, 3)
+    assert E[0, 0, 2] != 0  # the ball rolls: it turns
+    flat = SimulatorEffects(basic, space)(X)
+    torch.testing.assert_close(E[..., :2], flat, rtol=0, atol=0)  # same translation
+    kernel = PhysicsInformedKernel(spin)
+    assert kernel.effect_dim == 3
+    K = ScaleKernel(kernel)(X).to_dense()
+    assert K.shape == (len(X), len(X)) and torch.isfinite(K).all()
+    torch.testing.assert_close(torch.diagonal(K), K.new_full((len(X),), K.max().item()))
+    assert torch.linalg.eigvalsh(K.detach()).min() > -1e-8  # still PSD with s = 3
+
+
+def test_effects_protocol_is_a_deprecated_alias(monkeypatch):
+    monkeypatch.delitem(sys.modules, "pik_kernel.effects_protocol", raising=False)
+    with pytest.warns(DeprecationWarning, match="pik_kernel.effects_protocol is deprecated"):
+        old = importlib.import_module("pik_kernel.effects_protocol")
+    assert old.CachedEffects is CachedEffects and old.EffectModel is EffectModel
 
 
 def test_noisy_simulator_effects_are_deterministic(basic):
@@ -166,7 +243,7 @@ def test_noisy_simulator_effects_are_deterministic(basic):
 
     space = VTActionSpace(basic)
     a = SimulatorEffects(basic, space, noise=NoiseParams(), seed=3)
-    b = SimulatorEffects(basic, space, noise=NoiseParams(), seed=3)
+    b = CachedEffects(SimulatorEffects(basic, space, noise=NoiseParams(), seed=3))
     x = space.encode([ON_BALL])
     assert torch.equal(a(x), b(x))
     assert a(x)[0, 0, 0] > 0
@@ -176,10 +253,10 @@ def test_kernel_on_simulator_effects(basic):
     space = VTActionSpace(basic)
     model = SimulatorEffects(basic, space)
     _, X = space.sobol_candidates(64, seed=0)
-    K = ScaleKernel(PhysicsInformedKernel(model))(X).to_dense()
+    K = ScaleKernel(PhysicsInformedKernel(CachedEffects(model)))(X).to_dense()
     assert K.shape == (len(X), len(X))
     assert torch.isfinite(K).all()
-    assert model.simulations == len(X)
+    assert model.simulations == len(X)  # each row simulated once
 
 
 # ---- the action space ----------------------------------------------------------------------
@@ -231,7 +308,7 @@ def test_fallback_when_fitting_fails(basic, monkeypatch):
     def broken(*args, **kwargs):
         raise torch.linalg.LinAlgError("simulated failure")
 
-    monkeypatch.setattr(causal_pik_module, "fit_gpytorch_mll", broken)
+    monkeypatch.setattr(gp_module, "fit_gpytorch_mll", broken)
     config = CausalPIKConfig(num_candidates=64, mental_samples=1)
     ep = CausalPIKAgent(config).solve(basic, max_attempts=3, seed=5)
     check_episode(ep, 3)

@@ -548,6 +548,67 @@ def test_cached_effects_lru_limit():
     assert torch.equal(cached(x[:2]), toy_effects(x[:2]))  # evicted rows are recomputed
 
 
+def test_cached_effects_hit_override_and_prefetch():
+    calls: list[torch.Tensor] = []
+
+    def counting(x):
+        calls.append(x.clone())
+        return toy_effects(x)
+
+    cached = CachedEffects(FunctionEffects(counting, 2))
+    x = torch.randn(5, 3, dtype=torch.float64)
+    cached.prefetch(torch.stack([x, x]))  # batch_shape 2 x n x d: each distinct row once
+    assert len(calls) == 1 and torch.equal(calls[0], x)
+    first = cached(x)
+    assert torch.equal(cached(x), first) and len(calls) == 1  # hits: the same values
+    assert (cached.misses, cached.hits) == (5, 15)
+    observed = torch.full((2, 2), 7.0)
+    got = cached.override(x[2], observed)  # the real rollout's effects win over the model
+    assert got.dtype == x.dtype and torch.equal(got, observed.double())
+    after = cached(x)
+    assert torch.equal(after[2], observed.double()) and len(calls) == 1
+    assert torch.equal(after[[0, 1, 3, 4]], first[[0, 1, 3, 4]])
+    new = torch.randn(3, dtype=torch.float64)
+    cached.override(new, torch.zeros(2, 2))  # a row never seen: never sent to the model
+    assert torch.equal(cached(new.unsqueeze(0)), torch.zeros(1, 2, 2, dtype=torch.float64))
+    assert len(calls) == 1
+    with pytest.raises(ValueError, match="D x s"):
+        cached.override(x[0], torch.zeros(2, 3))
+    cached.clear()  # forgets overrides too
+    assert torch.equal(cached(x), first)
+
+
+@settings(max_examples=40, deadline=None)
+@given(rows=st.lists(st.lists(st.floats(-1e3, 1e3, allow_subnormal=False), min_size=3,
+                              max_size=3), min_size=1, max_size=12),
+       repeat=st.lists(st.integers(0, 11), max_size=8), batch=st.integers(1, 3))
+def test_cached_effects_equal_uncached(rows, repeat, batch):
+    x = torch.tensor(rows, dtype=torch.float64)
+    x = torch.cat([x, x[[i % len(x) for i in repeat]]])  # repeated rows
+    actions = x.expand(batch, *x.shape)
+    cached = CachedEffects(TOY)
+    for _ in range(2):  # a miss, then hits
+        assert torch.equal(cached(actions), TOY(actions))
+    assert cached.misses == len({r.numpy().tobytes() for r in x})  # -0.0 is not 0.0
+
+
+@settings(max_examples=40, deadline=None)
+@given(s=st.integers(1, 4), n=st.integers(1, 16), num_objects=st.integers(1, 3),
+       seed=st.integers(0, 2**31 - 1), scale=SCALES, sparse=st.booleans())
+def test_kernel_with_any_effect_dim(s, n, num_objects, seed, scale, sparse):
+    gen = torch.Generator().manual_seed(seed)
+    table = torch.randn(n, num_objects, s, generator=gen, dtype=torch.float64)
+    if sparse:
+        table[torch.rand(n, num_objects, generator=gen) < 0.5] = 0.0
+    kernel, x = lookup_kernel(table, magnitude_scale=scale)
+    assert kernel.effect_dim == s
+    with torch.no_grad():
+        K = kernel(x).to_dense()
+    assert K.shape == (n, n)
+    assert torch.allclose(K.diagonal(), torch.ones(n, dtype=K.dtype), atol=1e-12)
+    assert min_eig(K) >= -1e-6 * n
+
+
 # ---------------------------------------------------------------------------- frozen model in a fit
 
 

@@ -123,3 +123,29 @@ def test_plot_written(basic, observations, maps, tmp_path):
 def test_plot_computes_its_own_maps(basic, observations, tmp_path):
     path = plot_posterior_maps(basic, observations, tmp_path / "tiny.png", grid=4, dpi=40)
     assert path.stat().st_size > 1000
+
+
+def test_fit_model_robust_retry_and_warm_start():
+    from botorch.models import SingleTaskGP
+
+    from pik_kernel.gp import fit_model
+
+    gen = torch.Generator().manual_seed(0)
+    X = torch.rand(8, 2, generator=gen, dtype=torch.float64)
+    Y = (3 * X.sum(-1, keepdim=True)).sin()
+    built = []
+
+    def make(train_X, train_Y, likelihood):
+        built.append(likelihood)
+        return SingleTaskGP(train_X, train_Y, likelihood=likelihood)
+
+    plain = fit_model(make, X, Y, robust=False, jitter=1e-3, min_noise=0.05)
+    assert built[-1] is None
+    robust = fit_model(make, X, Y, robust=True, jitter=1e-3, min_noise=0.05,
+                       warm_state={"likelihood.noise_covar.raw_noise": torch.tensor([9.0])})
+    assert built[-1] is robust.likelihood
+    assert robust.likelihood.noise.item() >= 0.05  # the noise floor (the warm state ignored)
+    warm = {k: v.detach().clone() for k, v in plain.named_parameters()}
+    again = fit_model(make, X, Y, robust=False, jitter=1e-3, min_noise=0.05, warm_state=warm)
+    for k, v in again.named_parameters():
+        torch.testing.assert_close(v, warm[k], atol=1e-3, rtol=1e-3)  # starts at the optimum

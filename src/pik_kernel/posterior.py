@@ -14,11 +14,12 @@ GP each agent would fit to just those observations and map its posterior mean sc
   observation.
 
 The models are built by the agents' own :meth:`~pik_kernel.agents.causal_pik.BOAgent.make_model`
-and fitted the way the agents fit them (``fit_gpytorch_mll`` on the exact marginal likelihood,
-with the agents' robust retry on numerical trouble). The Physics-Informed kernel's effect model is
+and fitted the way the agents fit them (:func:`pik_kernel.gp.fit_model`, with the agents' robust
+retry on numerical trouble). The Physics-Informed kernel's effect model is
 :class:`~pik_kernel.effects.SimulatorEffects` configured as in the agent (``config.effect_params``,
-``config.effect_noise``, seeded by ``seed``), and the observed actions' effects come from their
-real rollouts (:meth:`~pik_kernel.effects.SimulatorEffects.observe`), as in an episode.
+``config.effect_noise``, seeded by ``seed``) in a :class:`~pik_kernel.effects.CachedEffects`, and
+the observed actions' effects come from their real rollouts
+(:meth:`~pik_kernel.effects.CachedEffects.override`), as in an episode.
 
 Cells whose centre is an illegal placement (overlapping an object or outside the world; checked
 with :meth:`puzzles.rollout.Puzzle.legal_mask`) are ``NaN``.
@@ -36,33 +37,22 @@ from __future__ import annotations
 
 import warnings
 from collections.abc import Iterable, Iterator, Sequence
-from contextlib import ExitStack, contextmanager
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Any, Literal, NamedTuple
 
-import gpytorch
 import numpy as np
 import torch
-from botorch.exceptions.warnings import InputDataWarning, OptimizationWarning
-from botorch.fit import fit_gpytorch_mll
 from botorch.models.model import Model
-from gpytorch.constraints import GreaterThan
-from gpytorch.likelihoods import GaussianLikelihood
-from gpytorch.mlls import ExactMarginalLogLikelihood
 from linear_operator.utils.warnings import NumericalWarning
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.colors import Colormap
 from matplotlib.figure import Figure
 
 from pik_kernel.action_space import VTActionSpace
-from pik_kernel.agents.causal_pik import (
-    NUMERICAL_ERRORS,
-    BOAgent,
-    CausalPIKAgent,
-    CausalPIKConfig,
-    RBFBOAgent,
-)
-from pik_kernel.effects import SimulatorEffects
+from pik_kernel.agents.causal_pik import BOAgent, CausalPIKAgent, CausalPIKConfig, RBFBOAgent
+from pik_kernel.effects import CachedEffects, make_effect_model
+from pik_kernel.gp import NUMERICAL_ERRORS, fit_model
 from puzzles import Action, Puzzle
 from puzzles.render import draw_scene
 from puzzles.score import score
@@ -163,7 +153,7 @@ def default_observations(puzzle: Puzzle) -> list[Observation]:
 
 
 def make_effects(puzzle: Puzzle, config: CausalPIKConfig | None = None,
-                 seed: int = 0) -> SimulatorEffects:
+                 seed: int = 0) -> CachedEffects:
     r"""The effect model a Causal-PIK episode with this config and seed would use.
 
     Args:
@@ -172,11 +162,13 @@ def make_effects(puzzle: Puzzle, config: CausalPIKConfig | None = None,
         seed: The episode seed (selects the fixed noisy scene of ``config.effect_noise``).
 
     Returns:
-        A fresh :class:`~pik_kernel.effects.SimulatorEffects` (in process).
+        A fresh :class:`~pik_kernel.effects.SimulatorEffects` (in process; ``.model``) in an
+        empty :class:`~pik_kernel.effects.CachedEffects`.
     """
     c = config if config is not None else CausalPIKConfig()
-    return SimulatorEffects(puzzle, VTActionSpace(puzzle), c.effect_params, noise=c.effect_noise,
-                            seed=seed)
+    return CachedEffects(make_effect_model("simulator", puzzle, VTActionSpace(puzzle),
+                                           params=c.effect_params, seed=seed,
+                                           noise=c.effect_noise))
 
 
 @contextmanager
@@ -201,15 +193,15 @@ def _agent(kernel: str, config: CausalPIKConfig | None) -> BOAgent:
 
 def fit_observations(puzzle: Puzzle, observations: Sequence[Observation], kernel: Kernel = "pik",
                      config: CausalPIKConfig | None = None, seed: int = 0,
-                     effects: SimulatorEffects | None = None) -> tuple[Model, VTActionSpace]:
+                     effects: CachedEffects | None = None) -> tuple[Model, VTActionSpace]:
     r"""Fit the agent's GP to a few observed ``(action, score)`` pairs.
 
     The model comes from the agent's :meth:`~pik_kernel.agents.causal_pik.BOAgent.make_model`
-    and is fitted as the agents fit it (``fit_gpytorch_mll``; on a numerical error, one retry with
-    ``config.jitter`` and the noise floor ``config.robust_min_noise``), with torch limited to
-    ``config.torch_threads`` threads as during an episode. For ``"pik"`` every
+    and is fitted as the agents fit it (:func:`~pik_kernel.gp.fit_model`; on a numerical error,
+    one retry with ``config.jitter`` and the noise floor ``config.robust_min_noise``), with torch
+    limited to ``config.torch_threads`` threads as during an episode. For ``"pik"`` every
     observed action is run in the real puzzle and its effects recorded with
-    :meth:`~pik_kernel.effects.SimulatorEffects.observe`.
+    :meth:`~pik_kernel.effects.CachedEffects.override`.
 
     Args:
         puzzle: The puzzle.
@@ -235,24 +227,18 @@ def fit_observations(puzzle: Puzzle, observations: Sequence[Observation], kernel
         if effects is None:
             effects = make_effects(puzzle, c, seed)
         for a, x in zip(actions, train_X):
-            effects.observe(a, puzzle.run(a), x)
+            effects.override(x, effects.model.effects_of_rollout(puzzle.run(a)))
     else:
         effects = None
     error: Exception | None = None
     for robust in (False, True):
-        with ExitStack() as stack, torch.random.fork_rng(), _torch_threads(c.torch_threads):
+        with torch.random.fork_rng(), _torch_threads(c.torch_threads):
             torch.manual_seed(seed)
-            stack.enter_context(warnings.catch_warnings())
-            for w in (InputDataWarning, OptimizationWarning, NumericalWarning):
-                warnings.simplefilter("ignore", w)
-            likelihood = None
-            if robust:
-                stack.enter_context(gpytorch.settings.cholesky_jitter(
-                    float_value=c.jitter, double_value=c.jitter))
-                likelihood = GaussianLikelihood(noise_constraint=GreaterThan(c.robust_min_noise))
             try:
-                model = agent.make_model(train_X, train_Y, effects, likelihood)
-                fit_gpytorch_mll(ExactMarginalLogLikelihood(model.likelihood, model))
+                model = fit_model(lambda X, Y, likelihood: agent.make_model(X, Y, effects,
+                                                                            likelihood),
+                                  train_X, train_Y, robust=robust, jitter=c.jitter,
+                                  min_noise=c.robust_min_noise)
                 model.eval()
                 return model, space
             except NUMERICAL_ERRORS as err:
@@ -262,7 +248,7 @@ def fit_observations(puzzle: Puzzle, observations: Sequence[Observation], kernel
 
 def posterior_maps(puzzle: Puzzle, observations: Sequence[Observation], kernel: Kernel = "pik",
                    grid: int | tuple[int, int] = 40, config: CausalPIKConfig | None = None,
-                   seed: int = 0, effects: SimulatorEffects | None = None,
+                   seed: int = 0, effects: CachedEffects | None = None,
                    chunk: int = 1024) -> dict[str, PosteriorMap]:
     r"""The GP posterior mean score over the plane, for every tool, after ``observations``.
 
@@ -320,7 +306,7 @@ def _marker(value: float) -> tuple[str, str]:
 def plot_posterior_maps(puzzle: Puzzle, observations: Sequence[Observation], path: str | Path,
                         grid: int | tuple[int, int] = 40, config: CausalPIKConfig | None = None,
                         seed: int = 0, kernels: Sequence[Kernel] = ("pik", "rbf"),
-                        effects: SimulatorEffects | None = None,
+                        effects: CachedEffects | None = None,
                         maps: dict[str, dict[str, PosteriorMap]] | None = None,
                         cmap: str | Colormap = "viridis", alpha: float = 0.8,
                         scene_alpha: float = 0.6, dpi: int = 130) -> Path:

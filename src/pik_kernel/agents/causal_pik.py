@@ -22,11 +22,12 @@ Both agents share one loop (the paper's Algorithm 1); only the GP differs.
    ``learn_from_mental`` the mental estimates are too, and a real outcome replaces the
    imagined one of the same action); for Causal-PIK the executed action's effects are taken
    from its real rollout
-   (:meth:`~pik_kernel.effects.SimulatorEffects.observe`). Stop when solved or out of attempts.
+   (:meth:`~pik_kernel.effects.CachedEffects.override`). Stop when solved or out of attempts.
 
 The Causal-PIK GP is ``SingleTaskGP(X, Y, covar_module=ScaleKernel(PhysicsInformedKernel(E)))``
 with no input transform (the kernel looks only at effects). Its effect model ``E`` is
-:class:`~pik_kernel.effects.SimulatorEffects`: by default the candidates' effects come from one
+:class:`~pik_kernel.effects.SimulatorEffects` (memoised by
+:class:`~pik_kernel.effects.CachedEffects`): by default the candidates' effects come from one
 fixed noisy scene of the mental simulator (SSUP's perceptual and property noise, collision noise
 off so that a run costs the same as an exact one), an oracle stand-in for the paper's learned
 effect predictor. The ablation is botorch's ``MixedSingleTaskGP(X, Y, cat_dims=[2])``: an RBF
@@ -47,31 +48,23 @@ from __future__ import annotations
 
 import math
 import time
-import warnings
-from collections.abc import Iterator
-from contextlib import ExitStack, contextmanager
 from dataclasses import dataclass, field, replace
 from typing import Literal
 
-import gpytorch
 import numpy as np
 import torch
 from botorch.acquisition import UpperConfidenceBound
-from botorch.exceptions.errors import ModelFittingError
-from botorch.exceptions.warnings import InputDataWarning, OptimizationWarning
-from botorch.fit import fit_gpytorch_mll
 from botorch.models import MixedSingleTaskGP, SingleTaskGP
 from botorch.models.model import Model
-from gpytorch.constraints import GreaterThan
 from gpytorch.kernels import ScaleKernel
 from gpytorch.likelihoods import GaussianLikelihood
-from gpytorch.mlls import ExactMarginalLogLikelihood
-from linear_operator.utils.warnings import NumericalWarning
 from torch import Tensor
 
 from pik_kernel.action_space import ActionSpace, VTActionSpace
 from pik_kernel.agents.base import Attempt, Episode, Stopwatch, mental_noise
-from pik_kernel.effects import EffectParams, SimulatorEffects
+from pik_kernel.effects import CachedEffects, EffectParams, SimulatorEffects, make_effect_model
+from pik_kernel.gp import NUMERICAL_ERRORS, fit_model, robust_retry
+from pik_kernel.gp import quiet as _quiet
 from pik_kernel.kernels import PhysicsInformedKernel
 from puzzles import Action, Puzzle
 from puzzles.families.vt.priors import ObjectPrior
@@ -82,28 +75,12 @@ from puzzles.score import mental_score, score
 __all__ = ["BOAgent", "CausalPIKAgent", "CausalPIKConfig", "NumericalTrouble", "RBFBOAgent",
            "paper_causal_pik", "paper_rbf"]
 
-NUMERICAL_ERRORS = (RuntimeError, ValueError, ArithmeticError, ModelFittingError,
-                    np.linalg.LinAlgError)
-"""Errors from fitting or the posterior that trigger the retry / fallback path.
-
-``torch.linalg.LinAlgError``, ``NotPSDError`` and ``NanError`` are ``RuntimeError``s."""
-
-
 def _default_prior() -> ObjectPrior:
     return ObjectPrior(sigma=5.0, mode="extent", snap=60.0)
 
 
 def _scene_noise_only() -> NoiseParams:
     return replace(NoiseParams(), collision_direction=0.0, collision_elasticity=0.0)
-
-
-@contextmanager
-def _quiet() -> Iterator[None]:
-    """Silence botorch's and linear_operator's routine warnings (tiny data, jitter)."""
-    with warnings.catch_warnings():
-        for w in (InputDataWarning, OptimizationWarning, NumericalWarning):
-            warnings.simplefilter("ignore", w)
-        yield
 
 
 def _round_index(attempt: int, round_: int) -> int:
@@ -366,26 +343,19 @@ class BOAgent:
         raise NotImplementedError
 
     def _fit(self, state: _State, robust: bool) -> Model:
-        likelihood = None
-        if robust:
-            likelihood = GaussianLikelihood(
-                noise_constraint=GreaterThan(self.config.robust_min_noise))
-        model = self.make_model(state.train_X, state.train_Y, state.effects, likelihood)
-        if self.config.warm_start and state.hyper and not robust:
-            model.load_state_dict(state.hyper, strict=False)
-        mll = ExactMarginalLogLikelihood(model.likelihood, model)
-        fit_gpytorch_mll(mll)
+        c = self.config
+        model = fit_model(lambda X, Y, likelihood: self.make_model(X, Y, state.effects,
+                                                                   likelihood),
+                          state.train_X, state.train_Y, robust=robust, jitter=c.jitter,
+                          min_noise=c.robust_min_noise,
+                          warm_state=state.hyper if c.warm_start else None)
         if not robust:
             state.hyper = {k: v.detach().clone() for k, v in model.named_parameters()}
         return model
 
     def _acquisition(self, state: _State, robust: bool) -> Tensor:
         r"""UCB values of the ``m`` candidates (``m``), fitting the model first."""
-        with ExitStack() as stack:
-            stack.enter_context(_quiet())
-            if robust:
-                stack.enter_context(gpytorch.settings.cholesky_jitter(
-                    float_value=self.config.jitter, double_value=self.config.jitter))
+        with robust_retry(robust, self.config.jitter):
             t = time.perf_counter()
             model = self._fit(state, robust)
             t = state.tick("fit", t)
@@ -597,8 +567,9 @@ class BOAgent:
         space = VTActionSpace(puzzle)
         effects = None
         if self.uses_effects:
-            effects = SimulatorEffects(puzzle, space, c.effect_params, noise=c.effect_noise,
-                                       seed=seed, n_jobs=c.effect_jobs)
+            effects = CachedEffects(make_effect_model(
+                "simulator", puzzle, space, params=c.effect_params, seed=seed,
+                noise=c.effect_noise, n_jobs=c.effect_jobs))
         mental = MentalSimulator(puzzle, c.noise, seed=seed, settle=c.settle,
                                  condition_on_baseline=c.counterfactual)
         state = _State(puzzle, space, mental, effects, torch.zeros(0, space.dim,
@@ -638,7 +609,7 @@ class BOAgent:
             value = score(puzzle, rollout)
             x = space.encode_one(action)
             if effects is not None:
-                effects.observe(action, rollout, x)
+                effects.override(x, effects.model.effects_of_rollout(rollout))
             self._add_data(state, [action], [value], real=True)
             episode.attempts.append(Attempt(action.tool, action.x, action.y, rollout.solved,
                                             value, decision_time))
@@ -646,7 +617,8 @@ class BOAgent:
             if rollout.solved:
                 break
         episode.notes.append(f"mental rollouts: {state.mental_calls}"
-                             + (f"; effect simulations: {effects.simulations}" if effects else ""))
+                             + (f"; effect simulations: {effects.model.simulations}"
+                                if effects is not None else ""))
         return episode
 
 

@@ -58,6 +58,7 @@ def make_effect_model(name: str, puzzle: Puzzle, space: ActionSpace,
     """
     factory = EFFECT_MODELS.get(name)
     if factory is None:
-        raise ValueError(f"unknown effect model {name!r}; known: {', '.join(sorted(EFFECT_MODELS))}")
+        known = ", ".join(sorted(EFFECT_MODELS))
+        raise ValueError(f"unknown effect model {name!r}; known: {known}")
     return factory(puzzle, space, params=params if params is not None else EffectParams(),
                    seed=seed, **options)
