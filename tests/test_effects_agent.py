@@ -10,9 +10,9 @@ import pytest
 import torch
 from gpytorch.kernels import ScaleKernel
 
+from pik_kernel import gp as gp_module
 from pik_kernel.action_space import VTActionSpace
 from pik_kernel.agents import CausalPIKAgent, CausalPIKConfig, Episode, RBFBOAgent
-from pik_kernel import gp as gp_module
 from pik_kernel.effects import (
     EFFECT_MODELS,
     CachedEffects,
