@@ -9,6 +9,8 @@ import numpy as np
 import pytest
 import torch
 from gpytorch.kernels import ScaleKernel
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from pik_kernel import gp as gp_module
 from pik_kernel.action_space import VTActionSpace
@@ -22,6 +24,7 @@ from pik_kernel.effects import (
     event_step,
     make_effect_model,
     placed_index,
+    scaled_effects,
 )
 from pik_kernel.effects.protocol import EffectModel, RolloutEffects
 from pik_kernel.kernels import PhysicsInformedKernel
@@ -125,6 +128,25 @@ def test_spin_state_adds_the_angular_velocity():
         EffectParams(state="spin")
     with pytest.raises(ValueError, match="spin_scale"):
         EffectParams(spin_scale=0.0)
+
+
+@settings(max_examples=40, deadline=None)
+@given(seed=st.integers(0, 2**31 - 1), T=st.integers(2, 80), D=st.integers(1, 3),
+       window=st.sampled_from([0.5, 2.0, 10.0]), horizon=st.sampled_from([None, 1.0, 4.0]))
+def test_spin_state_extends_the_velocity_state(seed, T, D, window, horizon):
+    rng = np.random.default_rng(seed)
+    names = [f"O{i}" for i in range(D)] + ["PLACED"]
+    tracks = {n: np.cumsum(rng.normal(0, 20, (T, 2)), axis=0) + 200 for n in names}
+    angles = {n: np.cumsum(rng.normal(0, 0.3, T)) for n in names}
+    r = synthetic(tracks, angles=angles)
+    kw = dict(window=window, horizon=horizon)
+    flat = effects_from_rollout(r, names[:-1], **kw)
+    spin = effects_from_rollout(r, names[:-1], state="velocity+spin", **kw)
+    assert flat.shape == (D, 2) and spin.shape == (D, 3)
+    np.testing.assert_array_equal(spin[:, :2], flat)
+    p = EffectParams(window=window, horizon=horizon, state="velocity+spin", spin_scale=2.0)
+    np.testing.assert_array_equal(scaled_effects(r, names[:-1], p),
+                                  spin / np.array([100.0, 100.0, 2.0]))
 
 
 # ---- effects of real Basic rollouts --------------------------------------------------------
