@@ -41,32 +41,24 @@ from __future__ import annotations
 
 import contextlib
 import time
-import warnings
 from collections.abc import Iterator
-from contextlib import ExitStack, contextmanager
 from dataclasses import dataclass, field
 from typing import Any
 
-import gpytorch
 import numpy as np
 import torch
 from botorch.acquisition import UpperConfidenceBound
-from botorch.exceptions.errors import ModelFittingError
-from botorch.exceptions.warnings import InputDataWarning, OptimizationWarning
-from botorch.fit import fit_gpytorch_mll
 from botorch.models import MixedSingleTaskGP, SingleTaskGP
 from botorch.models.model import Model
-from gpytorch.constraints import GreaterThan
 from gpytorch.kernels import ScaleKernel
 from gpytorch.likelihoods import GaussianLikelihood
-from gpytorch.mlls import ExactMarginalLogLikelihood
-from linear_operator.utils.warnings import NumericalWarning
 from torch import Tensor
 
 from pik_kernel.action_space import TensorActionSpace
 from pik_kernel.agents.base import BaseAgent
 from pik_kernel.agents.bo_config import CausalPIKConfig
-from pik_kernel.effects import SimulatorEffects
+from pik_kernel.effects import CachedEffects, make_effect_model
+from pik_kernel.gp import NUMERICAL_ERRORS, fit_model, robust_retry
 from pik_kernel.kernels import PhysicsInformedKernel
 from puzzles.actions import UniformPrior
 from puzzles.noise import MentalSimulator
@@ -76,22 +68,6 @@ from puzzles.score import mental_score
 
 __all__ = ["BOAgent", "CausalPIKAgent", "CausalPIKConfig", "NumericalTrouble", "RBFBOAgent",
            "paper_causal_pik", "paper_rbf"]
-
-NUMERICAL_ERRORS = (RuntimeError, ValueError, ArithmeticError, ModelFittingError,
-                    np.linalg.LinAlgError)
-"""Errors from fitting or the posterior that trigger the retry / fallback path.
-
-``torch.linalg.LinAlgError``, ``NotPSDError`` and ``NanError`` are ``RuntimeError``s."""
-
-
-@contextmanager
-def _quiet() -> Iterator[None]:
-    """Silence botorch's and linear_operator's routine warnings (tiny data, jitter)."""
-    with warnings.catch_warnings():
-        for w in (InputDataWarning, OptimizationWarning, NumericalWarning):
-            warnings.simplefilter("ignore", w)
-        yield
-
 
 def _round_index(attempt: int, round_: int) -> int:
     """A distinct index per (attempt, round) of mental simulation, for fresh noise seeds."""
@@ -109,7 +85,7 @@ class _State:
     puzzle: Puzzle
     space: TensorActionSpace
     mental: MentalSimulator
-    effects: SimulatorEffects | None
+    effects: CachedEffects | None
     prior: Any
     train_X: Tensor
     train_Y: Tensor
@@ -149,7 +125,7 @@ class BOAgent(BaseAgent):
         return f"{type(self).__name__}({self.config!r})"
 
     # ---------------------------------------------------------------- the model
-    def make_model(self, train_X: Tensor, train_Y: Tensor, effects: SimulatorEffects | None,
+    def make_model(self, train_X: Tensor, train_Y: Tensor, effects: CachedEffects | None,
                    likelihood: GaussianLikelihood | None = None,
                    space: TensorActionSpace | None = None) -> Model:
         r"""A GP on ``n x d`` encoded actions and ``n x 1`` scores.
@@ -164,28 +140,18 @@ class BOAgent(BaseAgent):
         raise NotImplementedError
 
     def _fit(self, state: _State, robust: bool) -> Model:
-        likelihood = None
-        if robust:
-            likelihood = GaussianLikelihood(
-                noise_constraint=GreaterThan(self.config.gp.robust_min_noise))
-        model = self.make_model(state.train_X, state.train_Y, state.effects, likelihood,
-                                state.space)
-        if state.hyper and not robust:
-            model.load_state_dict(state.hyper, strict=False)
-        mll = ExactMarginalLogLikelihood(model.likelihood, model)
-        fit_gpytorch_mll(mll)
+        gp = self.config.gp
+        model = fit_model(lambda X, Y, likelihood: self.make_model(X, Y, state.effects,
+                                                                   likelihood, state.space),
+                          state.train_X, state.train_Y, robust=robust, jitter=gp.jitter,
+                          min_noise=gp.robust_min_noise, warm_state=state.hyper)
         if not robust:
             state.hyper = {k: v.detach().clone() for k, v in model.named_parameters()}
         return model
 
     def _acquisition(self, state: _State, robust: bool) -> Tensor:
         r"""UCB values of the ``m`` candidates (``m``), fitting the model first."""
-        with ExitStack() as stack:
-            stack.enter_context(_quiet())
-            if robust:
-                jitter = self.config.gp.jitter
-                stack.enter_context(gpytorch.settings.cholesky_jitter(
-                    float_value=jitter, double_value=jitter))
+        with robust_retry(robust, self.config.gp.jitter):
             t = time.perf_counter()
             model = self._fit(state, robust)
             t = state.tick("fit", t)
@@ -331,8 +297,9 @@ class BOAgent(BaseAgent):
         space = TensorActionSpace(puzzle)
         effects = None
         if self.uses_effects:
-            effects = SimulatorEffects(puzzle, space, c.effects.params, noise=c.effects.noise,
-                                       seed=seed)
+            effects = CachedEffects(make_effect_model(
+                c.effects.model, puzzle, space, params=c.effects.params, seed=seed,
+                noise=c.effects.noise))
         prior = c.candidates.prior
         if not prior.fits(puzzle.action_space):
             notes.append(f"{type(prior).__name__} cannot sample {puzzle.action_space!r}; "
@@ -376,13 +343,14 @@ class _Deliberation:
             return
         s = self.state
         if s.effects is not None:
-            s.effects.observe(action, rollout, s.space.encode_one(action))
+            s.effects.override(s.space.encode_one(action),
+                               s.effects.model.effects_of_rollout(rollout))
         self.agent._add_data(s, [action], [value], real=True)
 
     def finish(self) -> None:
         s = self.state
         self.notes.append(f"mental rollouts: {s.mental_calls}" + (
-            f"; effect simulations: {s.effects.simulations}" if s.effects else ""))
+            f"; effect simulations: {s.effects.model.simulations}" if s.effects else ""))
 
 
 class CausalPIKAgent(BOAgent):
@@ -395,7 +363,7 @@ class CausalPIKAgent(BOAgent):
     name = "causal-pik"
     uses_effects = True
 
-    def make_model(self, train_X: Tensor, train_Y: Tensor, effects: SimulatorEffects | None,
+    def make_model(self, train_X: Tensor, train_Y: Tensor, effects: CachedEffects | None,
                    likelihood: GaussianLikelihood | None = None,
                    space: TensorActionSpace | None = None) -> Model:
         if effects is None:
@@ -419,7 +387,7 @@ class RBFBOAgent(BOAgent):
     name = "rbf-bo"
     uses_effects = False
 
-    def make_model(self, train_X: Tensor, train_Y: Tensor, effects: SimulatorEffects | None,
+    def make_model(self, train_X: Tensor, train_Y: Tensor, effects: CachedEffects | None,
                    likelihood: GaussianLikelihood | None = None,
                    space: TensorActionSpace | None = None) -> Model:
         cat_dims = [2] if space is None else space.cat_dims
