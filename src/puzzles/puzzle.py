@@ -60,6 +60,11 @@ class Puzzle:
     def height(self) -> float:
         return self.spec.world.height
 
+    def with_time_limit(self, max_time: float) -> Puzzle:
+        r"""The same puzzle (spec, physics, action space) with another time limit."""
+        return Puzzle(self.spec, max_time=max_time, clock_step=self.clock_step,
+                      action_space=self._space_factory)
+
     @cached_property
     def action_space(self) -> ActionSpace:
         r"""The puzzle's :class:`~puzzles.actions.ActionSpace`."""

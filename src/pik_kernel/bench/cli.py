@@ -25,6 +25,7 @@ from rich.console import Console
 
 from pik_kernel.bench.errors import BenchmarkError
 from pik_kernel.bench.executors import EXECUTORS
+from pik_kernel.bench.levels import family_max_attempts
 from pik_kernel.bench.registry import AGENTS, agent_factory
 from pik_kernel.bench.runner import run_benchmark
 from pik_kernel.bench.store import read_results
@@ -58,8 +59,8 @@ def _load(files: list[Path]) -> list[dict]:
 
 
 def _report(records: list[dict], max_attempts: int, per_level: bool, plots: Path | None,
-            markdown: Path | None) -> None:
-    summary = summarise(records, max_attempts=max_attempts)
+            markdown: Path | None, family: str = "vt") -> None:
+    summary = summarise(records, max_attempts=max_attempts, family=family)
     if per_level:
         _out.print(summary.level_table())
     _out.print(summary.table())
@@ -74,8 +75,9 @@ def _report(records: list[dict], max_attempts: int, per_level: bool, plots: Path
         _out.print(f"wrote {markdown}")
 
 
+@app.command("run")
 @app.command("vt")
-def vt(
+def run(
     agent: Annotated[str, typer.Option("--agent", "-a", help=f"One of: {', '.join(AGENTS)}.")],
     runs: Annotated[int, typer.Option(help="Runs per level.", min=1)] = 10,
     levels: Annotated[str | None, typer.Option(
@@ -86,7 +88,8 @@ def vt(
     jobs: Annotated[int, typer.Option(help="Parallel workers (-1 = all cores).")] = -1,
     executor: Annotated[str, typer.Option(help="joblib (this machine) or ray (a cluster).")]
         = "joblib",
-    max_attempts: Annotated[int, typer.Option(help="Attempts per run.", min=1)] = 10,
+    max_attempts: Annotated[int | None, typer.Option(
+        help="Attempts per run (default: the family's, 10 for Virtual Tools).", min=1)] = None,
     seed: Annotated[int, typer.Option(help="Seed of run 0; run r uses seed + r.")] = 0,
     config: Annotated[str | None, typer.Option(
         help="Agent config overrides: a JSON object or @file.json.")] = None,
@@ -97,19 +100,25 @@ def vt(
     progress: Annotated[bool, typer.Option(help="Show a progress bar.")] = True,
     per_level: Annotated[bool, typer.Option(help="Also print the per-level table.")] = True,
     plots: Annotated[Path | None, typer.Option(help="Write the plots into this folder.")] = None,
+    family: Annotated[str, typer.Option(
+        help="Benchmark family: a registered name or module:attribute.")] = "vt",
 ) -> None:
-    r"""Run an agent on the Virtual Tools levels, then print the summary."""
+    r"""Run an agent on a family's levels (Virtual Tools by default), then print the summary.
+
+    ``pik-bench vt`` and ``pik-bench run`` are the same command."""
     name = label or agent
-    out = out or Path("results") / f"vt-{name}.jsonl"
     try:
+        max_attempts = max_attempts or family_max_attempts(family)
+        stem = family.rpartition(":")[2].lower() if ":" in family else family
+        out = out or Path("results") / f"{stem}-{name}.jsonl"
         with warnings.catch_warnings():
             warnings.showwarning = _show_warning
             records = run_benchmark(agent, levels, runs, out, max_attempts=max_attempts,
                                     n_jobs=jobs, executor=executor, seed0=seed,
                                     progress=progress, agent_config=config, label=label,
-                                    ray_address=ray_address)
+                                    ray_address=ray_address, family=family)
             _out.print(f"{len(records)} runs in {out}")
-            _report(records, max_attempts, per_level, plots, None)
+            _report(records, max_attempts, per_level, plots, None, family)
     except BenchmarkError as err:
         raise _fail(str(err)) from None
 
@@ -127,6 +136,8 @@ def summary(
              "same seeds).", min=1)] = None,
     first_seed: Annotated[int, typer.Option(
         help="Only runs with seed >= FIRST_SEED (e.g. seeds a probe did not see).", min=0)] = 0,
+    family: Annotated[str, typer.Option(
+        help="The runs' benchmark family (its level order and published figures).")] = "vt",
 ) -> None:
     r"""Print the combined summary of several results files (and write the plots)."""
     with warnings.catch_warnings():
@@ -134,7 +145,10 @@ def summary(
         results = _load(files)
         results = [r for r in results if int(r["seed"]) >= first_seed
                    and (runs is None or int(r["seed"]) < runs)]
-        _report(results, max_attempts, per_level, plots, markdown)
+        try:
+            _report(results, max_attempts, per_level, plots, markdown, family)
+        except BenchmarkError as err:
+            raise _fail(str(err)) from None
 
 
 @app.command("agents")

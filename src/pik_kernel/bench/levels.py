@@ -1,10 +1,14 @@
-r"""Levels of a puzzle family: their names, their order, the attempt cap, loading them.
+r"""Levels of a benchmark family: their names, their order, the attempt cap, loading them.
 
-Everything the benchmark knows about a puzzle family goes through this module, so that the
-family's own code is called in one place only. A level is a library name (``"Basic"``, a
-variation such as ``"Basic_Basic_0"``) or a path to a puzzle file: a ``.json`` in the project's
-format or a Virtual Tools level file (the format is recognised by :func:`puzzles.cli.load_any`).
-A file's level is named by the puzzle in it, and is loaded from the file.
+Everything the benchmark knows about a family goes through this module, which asks the family
+registry (:mod:`puzzles.families`). A family is a registry name (``"vt"``) or
+``"module:attribute"`` naming a :class:`~puzzles.families.Family` object (imported where it is
+needed, worker processes included). A level is a puzzle name of the family (``"Basic"``, a
+variation such as ``"Basic_Basic_0"``), a split name of the family (``"test"``, ``"train"``;
+``"original"`` and ``"all"`` also mean the test split), or a path to a puzzle file: a ``.json``
+in the project's format or a Virtual Tools level file (recognised by
+:func:`puzzles.cli.load_any`). A file's level is named by the puzzle in it, and is loaded from
+the file.
 
 Example::
 
@@ -17,98 +21,81 @@ Example::
 
 from __future__ import annotations
 
+import importlib
 from collections.abc import Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from pik_kernel.auccess import VT_MAX_ATTEMPTS
 from pik_kernel.bench.errors import BenchmarkError
 
 if TYPE_CHECKING:
-    from puzzles.rollout import Puzzle
+    from puzzles.families import Family
+    from puzzles.puzzle import Puzzle
     from puzzles.spec import PuzzleSpec
 
-FAMILIES = ("vt",)
 DEFAULT_FAMILY = "vt"
-DEFAULT_MAX_ATTEMPTS = VT_MAX_ATTEMPTS
+PUBLISHED = {"vt": "pik_kernel.auccess:reference_auccess"}
+"""Where each family's published per-level AUCCESS comes from (``f(max_attempts=K)``)."""
+DEFAULT_MAX_ATTEMPTS = 10  # Virtual Tools' K, the default family's
 TEST_SPLIT = ("original", "all")  # level names meaning "the family's test split"
 
 
-def _check_family(family: str) -> None:
-    if family not in FAMILIES:
-        raise BenchmarkError(f"unknown puzzle family {family!r}; families are: "
-                             f"{', '.join(FAMILIES)}")
+def get_family(family: str | Family = DEFAULT_FAMILY) -> Family:
+    r"""The family registered as ``family``, or the object a ``"module:attribute"`` names.
+
+    Raises:
+        BenchmarkError: unknown family, or one that cannot be imported.
+    """
+    from puzzles.families import Family
+    from puzzles.families import get_family as registered
+
+    if not isinstance(family, str) or ":" not in family:
+        try:
+            return registered(family)
+        except ValueError as err:
+            raise BenchmarkError(str(err)) from None
+    module, _, attr = family.partition(":")
+    try:
+        found = getattr(importlib.import_module(module), attr)
+    except (ImportError, AttributeError) as err:
+        raise BenchmarkError(f"cannot import family {family!r}: {err}") from None
+    if not isinstance(found, Family):
+        raise BenchmarkError(f"{family!r} is not a puzzles.families.Family")
+    return found
 
 
-def family_max_attempts(family: str = DEFAULT_FAMILY) -> int:
-    r"""The attempt cap ``K`` of a family's published results (10 for Virtual Tools).
-
-    Args:
-        family: the puzzle family.
-
-    Returns:
-        ``K``.
+def family_max_attempts(family: str | Family = DEFAULT_FAMILY) -> int:
+    r"""The attempt cap ``K`` of a family (10 for Virtual Tools).
 
     Raises:
         BenchmarkError: unknown family.
     """
-    _check_family(family)
-    return VT_MAX_ATTEMPTS
+    return get_family(family).max_attempts
 
 
-def level_order(family: str = DEFAULT_FAMILY) -> list[str]:
+def level_order(family: str | Family = DEFAULT_FAMILY) -> list[str]:
     r"""The family's test levels in their canonical order (the 20 original Virtual Tools levels).
 
-    Args:
-        family: the puzzle family.
+    Raises:
+        BenchmarkError: unknown family.
+    """
+    return get_family(family).puzzle_names()
 
-    Returns:
-        Level names.
+
+def has_level(name: str, family: str | Family = DEFAULT_FAMILY) -> bool:
+    r"""Whether ``name`` is a puzzle of the family (any split).
 
     Raises:
         BenchmarkError: unknown family.
     """
-    _check_family(family)
-    from puzzles.families.vt.library import ORIGINAL_LEVELS
-
-    return list(ORIGINAL_LEVELS)
+    return get_family(family).has_puzzle(name)
 
 
-def has_level(name: str, family: str = DEFAULT_FAMILY) -> bool:
-    r"""Whether ``name`` is a level of the family's library (original levels and variations).
+def is_level_file(level: str, family: str | Family = DEFAULT_FAMILY) -> bool:
+    r"""Whether ``level`` names a puzzle file rather than a puzzle of the family.
 
-    Args:
-        name: a level name.
-        family: the puzzle family.
-
-    Returns:
-        True if the library holds it.
-
-    Raises:
-        BenchmarkError: unknown family.
-    """
-    _check_family(family)
-    from puzzles.families.vt.library import load_puzzle_spec
-
-    try:
-        load_puzzle_spec(name)
-    except KeyError:
-        return False
-    return True
-
-
-def is_level_file(level: str, family: str = DEFAULT_FAMILY) -> bool:
-    r"""Whether ``level`` names a puzzle file rather than a library level.
-
-    A name ending in ``.json`` is a file; so is an existing file whose name is not a library
-    level (a library name wins over a file of the same name in the working folder).
-
-    Args:
-        level: a ``--levels`` entry.
-        family: the puzzle family.
-
-    Returns:
-        True for a file path.
+    A name ending in ``.json`` is a file; so is an existing file whose name is not a puzzle of
+    the family (a puzzle's name wins over a file of the same name in the working folder).
     """
     path = Path(level)
     return path.suffix.lower() == ".json" or (path.is_file() and not has_level(level, family))
@@ -123,43 +110,53 @@ def _read_level_file(path: str) -> PuzzleSpec:
         raise BenchmarkError(f"cannot read level file {path!r}: {err}") from None
 
 
+def _split_levels(lvl: str, fam: Family) -> list[str] | None:
+    """The puzzles a split name stands for (``None``: not a split name)."""
+    if lvl in TEST_SPLIT:
+        return fam.puzzle_names()
+    if lvl in fam.splits:
+        return fam.puzzle_names(lvl)
+    return None
+
+
 def level_sources(levels: str | Sequence[str] | None,
-                  family: str = DEFAULT_FAMILY) -> dict[str, str]:
+                  family: str | Family = DEFAULT_FAMILY) -> dict[str, str]:
     r"""Validated levels, each with where to load it from.
 
     Args:
-        levels: library names and puzzle file paths, a comma-separated string of them, or
-            ``None``; ``"original"`` and ``"all"`` (and ``None``) stand for the family's test
-            levels (:func:`level_order`).
-        family: the puzzle family.
+        levels: puzzle names, split names and puzzle file paths, a comma-separated string of
+            them, or ``None`` (the family's test split, :func:`level_order`).
+        family: the benchmark family.
 
     Returns:
         ``{level name: source}`` in the order given, duplicates dropped; the source is the name
-        itself for a library level, the absolute path for a file (the level's name is then the
-        puzzle's name in the file). :func:`load_level` takes the source.
+        itself for a puzzle of the family, the absolute path for a file (the level's name is
+        then the puzzle's name in the file). :func:`load_level` takes the source.
 
     Raises:
-        BenchmarkError: an unknown level name, an unreadable or invalid file, two different
-            levels of the same name, or no levels.
+        BenchmarkError: an unknown family or level name, an unreadable or invalid file, two
+            different levels of the same name, or no levels.
     """
+    fam = get_family(family)
     if levels is None:
-        return {lvl: lvl for lvl in level_order(family)}
+        return {lvl: lvl for lvl in fam.puzzle_names()}
     if isinstance(levels, str):
         levels = [s.strip() for s in levels.split(",") if s.strip()]
     out: dict[str, str] = {}
     for lvl in levels:
-        if lvl in TEST_SPLIT:
-            for x in level_order(family):
+        split = _split_levels(lvl, fam)
+        if split is not None:
+            for x in split:
                 out.setdefault(x, x)
             continue
-        if is_level_file(lvl, family):
+        if is_level_file(lvl, fam):
             name, source = _read_level_file(lvl).name, str(Path(lvl).resolve())
-        elif has_level(lvl, family):
+        elif fam.has_puzzle(lvl):
             name = source = lvl
         else:
             raise BenchmarkError(
-                f"unknown level {lvl!r}; original levels are: {', '.join(level_order(family))} "
-                "(see `puzzles list --set variations` for the variations)")
+                f"unknown level {lvl!r} of family {fam.name!r}; its test levels are: "
+                f"{', '.join(fam.puzzle_names())} (splits: {', '.join(fam.splits)})")
         if out.setdefault(name, source) != source:
             raise BenchmarkError(f"two different levels are named {name!r}: {out[name]} and "
                                  f"{source}; rename the puzzle in the file")
@@ -169,16 +166,8 @@ def level_sources(levels: str | Sequence[str] | None,
 
 
 def resolve_levels(levels: str | Sequence[str] | None,
-                   family: str = DEFAULT_FAMILY) -> list[str]:
+                   family: str | Family = DEFAULT_FAMILY) -> list[str]:
     r"""Validated level names (see :func:`level_sources`).
-
-    Args:
-        levels: names and puzzle file paths, a comma-separated string, or ``None`` (``"original"``,
-            ``"all"``) for the family's test levels.
-        family: the puzzle family.
-
-    Returns:
-        The level names, in the order given (a file's level is named by its puzzle).
 
     Raises:
         BenchmarkError: an unknown level name, a bad file, or no levels.
@@ -186,27 +175,32 @@ def resolve_levels(levels: str | Sequence[str] | None,
     return list(level_sources(levels, family))
 
 
-def load_level(source: str, family: str = DEFAULT_FAMILY) -> Puzzle:
-    r"""The puzzle of a level, from a library name or a puzzle file path.
-
-    Args:
-        source: a value of :func:`level_sources` (or any library name or file path).
-        family: the puzzle family.
-
-    Returns:
-        A :class:`~puzzles.rollout.Puzzle`.
+def load_level(source: str, family: str | Family = DEFAULT_FAMILY) -> Puzzle:
+    r"""The puzzle of a level, from a puzzle name of the family or a puzzle file path.
 
     Raises:
-        BenchmarkError: unknown level, or an unreadable or invalid file.
+        BenchmarkError: unknown family or level, or an unreadable or invalid file.
     """
-    from puzzles.rollout import Puzzle
+    from puzzles.families import UnknownPuzzleError
+    from puzzles.puzzle import Puzzle
 
-    _check_family(family)
-    if is_level_file(source, family):
+    fam = get_family(family)
+    if is_level_file(source, fam):
         return Puzzle(_read_level_file(source))
-    from puzzles.families.vt.library import load_puzzle
-
     try:
-        return load_puzzle(source)
-    except KeyError as err:
-        raise BenchmarkError(f"unknown level {source!r}") from err
+        return fam.load_puzzle(source)
+    except UnknownPuzzleError as err:
+        raise BenchmarkError(str(err)) from None
+
+
+def published_auccess(family: str | Family = DEFAULT_FAMILY,
+                      max_attempts: int | None = None) -> dict[str, dict[str, float]]:
+    r"""Published per-level AUCCESS of a family by source (``{"humans": {...}, ...}``), at
+    ``max_attempts`` (at most the family's own cap); empty for a family with none."""
+    fam = get_family(family)
+    k = fam.max_attempts if max_attempts is None else max_attempts
+    entry = PUBLISHED.get(fam.name)
+    if entry is None or k > fam.max_attempts:
+        return {}
+    module, _, attr = entry.partition(":")
+    return getattr(importlib.import_module(module), attr)(max_attempts=k)

@@ -24,7 +24,12 @@ from typing import Any
 
 from pik_kernel.bench.errors import BenchmarkError
 from pik_kernel.bench.executors import check_executor, executor_results, import_ray
-from pik_kernel.bench.levels import DEFAULT_MAX_ATTEMPTS, level_sources, load_level
+from pik_kernel.bench.levels import (
+    DEFAULT_FAMILY,
+    family_max_attempts,
+    level_sources,
+    load_level,
+)
 from pik_kernel.bench.registry import agent_factory, agent_settings, build_agent, parse_config
 from pik_kernel.bench.store import (
     RECORD_FORMAT,
@@ -48,7 +53,8 @@ class RunTask:
         seed: the run's seed.
         max_attempts: attempts allowed.
         source: where the worker loads the level from (:func:`~pik_kernel.bench.levels.
-            load_level`): a puzzle file's path, or ``None`` for the library level ``puzzle``.
+            load_level`): a puzzle file's path, or ``None`` for the family's puzzle ``puzzle``.
+        family: the benchmark family (a registry name or ``"module:attribute"``).
     """
 
     label: str
@@ -59,6 +65,7 @@ class RunTask:
     seed: int
     max_attempts: int
     source: str | None = None
+    family: str = DEFAULT_FAMILY
 
 
 def run_one(task: RunTask) -> dict:
@@ -77,7 +84,7 @@ def run_one(task: RunTask) -> dict:
         The record, or ``{"error": traceback, "label", "puzzle", "seed"}``.
     """
     try:
-        puzzle = load_level(task.source or task.puzzle)
+        puzzle = load_level(task.source or task.puzzle, task.family)
         agent = build_agent(task.factory, task.config)
         t0 = time.perf_counter()
         episode = agent.solve(puzzle, max_attempts=task.max_attempts, seed=task.seed)
@@ -94,6 +101,8 @@ def run_one(task: RunTask) -> dict:
     )
     if task.source is not None:
         rec["puzzle_file"] = task.source
+    if task.family != DEFAULT_FAMILY:
+        rec["family"] = task.family
     rec.setdefault("agent", task.label)
     rec.setdefault("max_attempts", task.max_attempts)
     return rec
@@ -130,10 +139,10 @@ def _check_consistent(existing: list[dict], label: str, config: dict, max_attemp
 
 def run_benchmark(agent_factory_name: str, levels: str | Sequence[str] | None = None,
                   runs: int = 10, out_path: str | Path = "results/vt.jsonl",
-                  max_attempts: int = DEFAULT_MAX_ATTEMPTS, n_jobs: int = -1,
+                  max_attempts: int | None = None, n_jobs: int = -1,
                   executor: str = "joblib", seed0: int = 0, progress: bool = True, *,
                   agent_config: str | Mapping[str, Any] | None = None, label: str | None = None,
-                  ray_address: str | None = None) -> list[dict]:
+                  ray_address: str | None = None, family: str = DEFAULT_FAMILY) -> list[dict]:
     r"""Run an agent on levels x runs, appending each run to ``out_path`` as it ends; resumable.
 
     Run ``r`` of every level uses seed ``seed0 + r``. Runs already in ``out_path`` (same
@@ -150,7 +159,7 @@ def run_benchmark(agent_factory_name: str, levels: str | Sequence[str] | None = 
             level_sources`).
         runs: runs per level.
         out_path: the JSON Lines results file (created with its folder if missing).
-        max_attempts: attempts per run (10 for Virtual Tools).
+        max_attempts: attempts per run (default: the family's cap, 10 for Virtual Tools).
         n_jobs: parallel workers (joblib convention: -1 = all cores, 1 = in this process; for Ray,
             the most tasks in flight, -1 = no limit); 0 is refused.
         executor: ``"joblib"`` (processes on this machine) or ``"ray"`` (Ray tasks: the cluster
@@ -161,6 +170,8 @@ def run_benchmark(agent_factory_name: str, levels: str | Sequence[str] | None = 
         label: the agent's name in the results (default ``agent_factory_name``); runs of the
             same agent with different configs need different labels or files.
         ray_address: address for ``ray.init``.
+        family: the benchmark family: a registry name (``"vt"``) or ``"module:attribute"``
+            naming a :class:`~puzzles.families.Family` (imported by every worker).
 
     Returns:
         The records of every requested run (those found in the file and the new ones).
@@ -172,6 +183,8 @@ def run_benchmark(agent_factory_name: str, levels: str | Sequence[str] | None = 
             and running again retries the failed ones).
     """
     check_executor(executor, n_jobs)
+    if max_attempts is None:
+        max_attempts = family_max_attempts(family)
     if runs < 1 or max_attempts < 1:
         raise BenchmarkError("runs and max_attempts must be at least 1")
     if executor == "ray":
@@ -180,7 +193,7 @@ def run_benchmark(agent_factory_name: str, levels: str | Sequence[str] | None = 
     config = json.loads(json.dumps(parse_config(agent_config), default=json_default))
     settings = json.loads(json.dumps(agent_settings(build_agent(factory, config)),
                                      default=json_default))  # a bad config fails here
-    sources = level_sources(levels)
+    sources = level_sources(levels, family)
     level_names = list(sources)
     label = label or agent_factory_name
     out_path = Path(out_path)
@@ -198,7 +211,7 @@ def run_benchmark(agent_factory_name: str, levels: str | Sequence[str] | None = 
             if k in wanted:
                 have.setdefault(k, rec)
         tasks = [RunTask(label, agent_factory_name, factory, config, lvl, seed0 + r,
-                         max_attempts, None if sources[lvl] == lvl else sources[lvl])
+                         max_attempts, None if sources[lvl] == lvl else sources[lvl], family)
                  for r in range(runs) for lvl in level_names
                  if (label, lvl, seed0 + r) not in have]
         if tasks:

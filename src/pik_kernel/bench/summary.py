@@ -16,9 +16,14 @@ from typing import Any
 
 import numpy as np
 
-from pik_kernel.auccess import auccess, reference_auccess, run_scores, success_curve
+from pik_kernel.auccess import auccess, run_scores, success_curve
 from pik_kernel.bench.errors import ResultsFileWarning
-from pik_kernel.bench.levels import DEFAULT_MAX_ATTEMPTS, family_max_attempts, level_order
+from pik_kernel.bench.levels import (
+    DEFAULT_FAMILY,
+    DEFAULT_MAX_ATTEMPTS,
+    level_order,
+    published_auccess,
+)
 from pik_kernel.bench.store import record_key
 
 
@@ -203,7 +208,7 @@ def _dedupe(results: Iterable[Mapping[str, Any]]) -> list[Mapping[str, Any]]:
 
 def summarise(results: Iterable[Mapping[str, Any]], max_attempts: int = DEFAULT_MAX_ATTEMPTS,
               reference: Mapping[str, Mapping[str, float]] | None = None, n_boot: int = 2000,
-              ci: float = 0.95, seed: int = 0) -> Summary:
+              ci: float = 0.95, seed: int = 0, family: str = DEFAULT_FAMILY) -> Summary:
     r"""Summarise result records: per-level AUCCESS per agent and one row per agent.
 
     Args:
@@ -211,11 +216,13 @@ def summarise(results: Iterable[Mapping[str, Any]], max_attempts: int = DEFAULT_
             ``attempts_to_solve``, ``attempts`` with ``decision_time``, ``wall_time``); a later
             duplicate of an ``(agent, puzzle, seed)`` triple is ignored with a warning.
         max_attempts: ``K``; a run solved after ``K`` attempts counts as unsolved.
-        reference: published per-level AUCCESS by source (default: the packaged humans, SSUP and
-            DQN figures); the correlation uses ``reference["humans"]``.
+        reference: published per-level AUCCESS by source (default: the family's published
+            figures, for Virtual Tools the packaged humans, SSUP and DQN ones); the correlation
+            uses ``reference["humans"]``.
         n_boot: bootstrap resamples for the confidence interval (0 for none).
         ci: confidence level.
         seed: bootstrap seed.
+        family: the runs' benchmark family (its level order and published figures).
 
     Returns:
         A :class:`Summary` (``.table()``, ``.level_table()``, ``.to_markdown()``).
@@ -227,9 +234,7 @@ def summarise(results: Iterable[Mapping[str, Any]], max_attempts: int = DEFAULT_
     if not recs:
         raise ValueError("no results to summarise")
     if reference is None:
-        published_k = family_max_attempts()
-        reference = reference_auccess(max_attempts=min(max_attempts, published_k)) \
-            if max_attempts <= published_k else {}
+        reference = published_auccess(family, max_attempts)
     reference = {s: dict(v) for s, v in reference.items()}
     short = sum(1 for r in recs if int(r.get("max_attempts", max_attempts)) < max_attempts)
     if short:
@@ -245,7 +250,7 @@ def summarise(results: Iterable[Mapping[str, Any]], max_attempts: int = DEFAULT_
             groups[a] = {}
         groups[a].setdefault(lvl, []).append(r)
     seen_levels = {lvl for g in groups.values() for lvl in g}
-    order = level_order()
+    order = level_order(family)
     levels = [x for x in order if x in seen_levels] + sorted(seen_levels - set(order))
 
     humans = reference.get("humans", {})

@@ -289,7 +289,7 @@ class SimulatorEffects:
             max_time = self.params.sim_time if self.params.sim_time is not None else \
                 puzzle.max_time
         self.max_time = float(max_time)
-        self.short = Puzzle(puzzle.spec, max_time=self.max_time, clock_step=puzzle.clock_step)
+        self.short = puzzle.with_time_limit(self.max_time)
         self.noise = noise
         self.seed = int(seed)
         self._mental = None

@@ -1,0 +1,102 @@
+"""Benchmark families: the registry, and a tiny family of the tests' own run end to end."""
+
+import json
+
+import pytest
+from ramp_family import FAMILY as RAMP
+from ramp_family import Drop
+from typer.testing import CliRunner
+
+from pik_kernel.agents import (
+    CausalPIKAgent,
+    CausalPIKConfig,
+    RandomAgent,
+    RBFBOAgent,
+    SSUPAgent,
+    SSUPConfig,
+)
+from pik_kernel.bench import read_results, run_benchmark
+from pik_kernel.bench.cli import app
+from pik_kernel.bench.errors import BenchmarkError
+from puzzles.families import FAMILIES, UnknownPuzzleError, get_family, register_family
+
+SMALL_BO = dict(num_candidates=32, prior_candidates=8, num_prior=4, first_mental_rounds=2,
+                mental_samples=2, num_top=3)
+
+
+@pytest.fixture(scope="module")
+def ramp():
+    register_family(RAMP, replace=True)
+    yield RAMP
+    FAMILIES.pop("ramp", None)
+
+
+def test_vt_family_from_the_registry():
+    vt = get_family("vt")
+    assert vt.max_attempts == 10 and vt.splits == ("test", "train")
+    assert vt.puzzle_names()[:2] == ["Basic", "Bridge"] and len(vt.puzzle_names()) == 20
+    assert len(vt.puzzle_names("train")) == 207
+    assert not set(vt.puzzle_names()) & set(vt.puzzle_names("train"))  # never the originals
+    assert vt.load_puzzle("Basic").name == "Basic"
+
+
+def test_registry_errors_name_what_exists(ramp):
+    with pytest.raises(ValueError, match="unknown family 'phyre'.*vt"):
+        get_family("phyre")
+    with pytest.raises(ValueError, match="already registered"):
+        register_family(RAMP)
+    with pytest.raises(UnknownPuzzleError, match="no Virtual Tools puzzle named 'Nope'"):
+        get_family("vt").load_puzzle("Nope")
+    with pytest.raises(ValueError, match="no split 'dev'.*test"):
+        ramp.puzzle_names("dev")
+    assert get_family("ramp") is ramp and ramp.describe()["splits"] == {"test": 1, "train": 2}
+
+
+def test_the_tiny_family_is_solvable_but_not_trivially():
+    puzzle = RAMP.load_puzzle("Ramp")
+    solved = [x for x in range(10, 290, 2) if puzzle.run(Drop(float(x))).solved]
+    assert not puzzle.baseline.solved and 3 <= len(solved) <= 20
+
+
+@pytest.mark.parametrize("agent", [
+    RandomAgent(),
+    SSUPAgent(SSUPConfig.of(n_init_per_category=2, first_max_sims=16, max_sims_per_attempt=8)),
+    CausalPIKAgent(CausalPIKConfig.of(**SMALL_BO)),
+    RBFBOAgent(CausalPIKConfig.of(**SMALL_BO)),
+], ids=["random", "ssup", "causal-pik", "rbf"])
+def test_every_agent_runs_the_tiny_family(agent, ramp):
+    puzzle = ramp.load_puzzle("Ramp")
+    episode = agent.solve(puzzle, max_attempts=ramp.max_attempts, seed=1)
+    assert 1 <= len(episode.attempts) <= ramp.max_attempts
+    for attempt in episode.attempts:
+        assert isinstance(attempt.action, Drop) and puzzle.is_legal(attempt.action)
+        assert attempt.solved == puzzle.run(attempt.action).solved
+    assert episode.solved == any(a.solved for a in episode.attempts)
+    record = json.loads(json.dumps(episode.to_dict()))
+    assert set(record["attempts"][0]["action"]) == {"x"}
+
+
+def test_pik_bench_runs_a_family_given_as_module_attribute(tmp_path):
+    out = tmp_path / "ramp.jsonl"
+    config = json.dumps({"candidates": {"num_candidates": 32, "prior_candidates": 8,
+                                        "num_prior": 4},
+                         "deliberation": {"first_mental_rounds": 2, "mental_samples": 2}})
+    result = CliRunner().invoke(app, ["run", "--family", "ramp_family:FAMILY", "--agent",
+                                      "causal-pik", "--runs", "2", "--jobs", "1", "--out",
+                                      str(out), "--config", config, "--no-progress"])
+    assert result.exit_code == 0, result.output
+    records = read_results(out)
+    assert [(r["puzzle"], r["seed"], r["family"]) for r in records] == \
+        [("Ramp", 0, "ramp_family:FAMILY"), ("Ramp", 1, "ramp_family:FAMILY")]
+    assert all(r["max_attempts"] == 5 for r in records)  # the family's attempt cap
+    assert "AUCCESS" in result.output and "Ramp" in result.output
+
+
+def test_pik_bench_family_errors_are_one_line(tmp_path, ramp):
+    with pytest.raises(BenchmarkError, match="unknown level 'Basic' of family 'ramp'"):
+        run_benchmark("random", "Basic", 1, tmp_path / "x.jsonl", family="ramp")
+    with pytest.raises(BenchmarkError, match="cannot import family"):
+        run_benchmark("random", None, 1, tmp_path / "x.jsonl", family="nowhere:FAMILY")
+    records = run_benchmark("random", "train", 1, tmp_path / "t.jsonl", family="ramp",
+                            n_jobs=1, progress=False)
+    assert sorted(r["puzzle"] for r in records) == ["Ramp_high", "Ramp_low"]
