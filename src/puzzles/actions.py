@@ -26,7 +26,7 @@ from __future__ import annotations
 from abc import ABC, abstractmethod
 from collections.abc import Sequence
 from dataclasses import asdict, dataclass
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, NamedTuple
 
 import numpy as np
 
@@ -42,9 +42,10 @@ class ActionError(ValueError):
     """An action that the puzzle's action space does not accept (names what is wrong)."""
 
 
-@dataclass(frozen=True)
-class Placement:
+class Placement(NamedTuple):
     r"""What the world adds for an action: a rigid body of convex parts at a point.
+
+    (A named tuple: legality checks build one per action, by the thousand.)
 
     Attributes:
         parts: convex polygons, vertices relative to the placement point.
@@ -250,6 +251,7 @@ class ToolPlacementSpace(ActionSpace):
 
     def __init__(self, puzzle: Puzzle) -> None:
         super().__init__(puzzle)
+        self._tools = puzzle.spec.tools
         self.categories = list(puzzle.tool_names)
         self.width = float(puzzle.width)
         self.height = float(puzzle.height)
@@ -268,7 +270,7 @@ class ToolPlacementSpace(ActionSpace):
             a = Action.coerce(action)
         except (TypeError, ValueError, KeyError) as err:
             raise ActionError(f"not an action: {action!r} ({err})") from None
-        if a.tool not in self.puzzle.spec.tools:
+        if a.tool not in self._tools:
             raise ActionError(f"puzzle {self.puzzle.name!r} has no tool {a.tool!r}; "
                               f"tools are {self.categories}")
         return a
@@ -280,7 +282,8 @@ class ToolPlacementSpace(ActionSpace):
         return Action(self.categories[category], float(values[0]), float(values[1]))
 
     def placement(self, action: Action, spec: PuzzleSpec | None = None) -> Placement:
-        return Placement((spec or self.puzzle.spec).tools[action.tool], action.x, action.y)
+        tools = self._tools if spec is None else spec.tools
+        return Placement(tools[action.tool], action.x, action.y)
 
     def snap(self, actions: Sequence[Any], max_shift: float) -> list[Action | None]:
         r"""Illegal placements move up to ``max_shift`` px up or down onto the nearest surface

@@ -107,20 +107,25 @@ class Puzzle:
         placements that touch an object to within that distance.
         """
         space, w, h = self.action_space, self.width, self.height
+        check, place, probes = space.check, space.placement, self._probes
         out = []
         for action in actions:
-            p = space.placement(space.check(action))
-            out.append(math.isfinite(p.x) and math.isfinite(p.y) and 0 < p.x < w and 0 < p.y < h
-                       and not self._probe(p.parts).overlaps(p.x, p.y))
+            parts, x, y = place(check(action))
+            ok = math.isfinite(x) and math.isfinite(y) and 0 < x < w and 0 < y < h
+            if ok:
+                probe = probes.get(id(parts))
+                ok = not (probe or self._probe(parts)).overlaps(x, y)
+            out.append(ok)
         return np.array(out, dtype=bool)
 
     def _probe(self, parts) -> ToolProbe:
-        """The reusable overlap check of a placement's parts (one per distinct parts list)."""
-        key = id(parts)
-        probe = self._probes.get(key)
+        """The reusable overlap check of a placement's parts (one per distinct parts list,
+        which the probe keeps alive so that its id stays unique)."""
+        probe = self._probes.get(id(parts))
         if probe is None:
-            probe = self._probes[key] = (self._probe_world.probe(parts), parts)
-        return probe[0]
+            probe = self._probes[id(parts)] = self._probe_world.probe(parts)
+            probe.parts = parts
+        return probe
 
     @cached_property
     def _probe_world(self) -> Simulation:
@@ -129,7 +134,7 @@ class Puzzle:
         return sim
 
     @cached_property
-    def _probes(self) -> dict[int, tuple[ToolProbe, Any]]:
+    def _probes(self) -> dict[int, ToolProbe]:
         return {}
 
     def __getstate__(self) -> dict:
