@@ -31,7 +31,6 @@ from pathlib import Path
 import numpy as np
 
 VT_MAX_ATTEMPTS = 10
-PHYRE_MAX_ATTEMPTS = 100
 DATA_DIR = Path(__file__).parent / "data"
 REFERENCE_SOLVES = DATA_DIR / "vt_reference_solves.csv"
 REFERENCE_SOURCES = ("humans", "ssup", "dqn")
