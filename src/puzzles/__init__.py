@@ -2,8 +2,9 @@
 
 from puzzles.actions import Action, ActionError, ActionSpace, ToolPlacementSpace
 from puzzles.families.vt.format import from_vt_dict, load_vt_level, to_vt_dict, write_vt_level
+from puzzles.physics import Physics, PlacementRule
 from puzzles.puzzle import Puzzle
-from puzzles.rollout import ILLEGAL, SOLVED, UNSOLVED, Rollout
+from puzzles.rollout import ILLEGAL, SOLVED, UNSOLVED, Rollout, Status
 from puzzles.spec import PuzzleFormatError, PuzzleSpec, load_spec, parse_spec, save_spec
 
 __all__ = [
@@ -13,10 +14,13 @@ __all__ = [
     "Action",
     "ActionError",
     "ActionSpace",
+    "Physics",
+    "PlacementRule",
     "Puzzle",
     "PuzzleFormatError",
     "PuzzleSpec",
     "Rollout",
+    "Status",
     "from_vt_dict",
     "load_spec",
     "load_vt_level",

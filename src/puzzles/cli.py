@@ -8,7 +8,8 @@ Examples::
 
 Wherever a puzzle name is expected, a path to a puzzle JSON file also works: the project's
 format, or a Virtual Tools level file (recognised by a top-level ``world`` whose ``objects`` is
-a dictionary).
+a dictionary). A project-format file without a ``physics`` section runs under Virtual Tools'
+(:data:`~puzzles.families.vt.physics.VT_PHYSICS`).
 """
 
 from __future__ import annotations
@@ -24,7 +25,7 @@ from rich.table import Table
 from puzzles.actions import ActionError
 from puzzles.puzzle import Puzzle
 from puzzles.rollout import SOLVED
-from puzzles.spec import PuzzleFormatError, PuzzleSpec, parse_spec, read_json
+from puzzles.spec import ANY, PuzzleFormatError, PuzzleSpec, parse_spec, read_json
 
 app = typer.Typer(add_completion=False, no_args_is_help=True,
                   help="List, draw and run Virtual Tools puzzles.")
@@ -57,10 +58,15 @@ def load_any(name_or_path: str) -> PuzzleSpec:
                 from puzzles.families.vt.format import from_vt_dict
 
                 return from_vt_dict(data, path.stem, source=str(path))
-            return parse_spec(data, source=str(path))
+            spec = parse_spec(data, source=str(path))
         except PuzzleFormatError as err:
             first, *rest = str(err).splitlines()
             raise CliError(" ".join([first, "; ".join(r.strip() for r in rest)]).strip()) from None
+        if spec.physics is None:
+            from puzzles.families.vt.physics import VT_PHYSICS
+
+            spec = spec.model_copy(update={"physics": VT_PHYSICS})
+        return spec
     try:
         return load_puzzle_spec(name_or_path)
     except KeyError as err:
@@ -71,7 +77,7 @@ def _goal_text(spec: PuzzleSpec) -> str:
     g = spec.goal
     if g.kind == "touch":
         a, b = g.objects
-        return f"touch {a} - {'any' if b == '*' else b} ({g.duration:g} s)"
+        return f"touch {a} - {'any' if b == ANY else b} ({g.duration:g} s)"
     who = "any" if g.any_object else ", ".join(g.objects)
     return f"{who} in {g.goal} ({g.duration:g} s)"
 
@@ -139,11 +145,13 @@ def run(
     at: Annotated[tuple[float, float] | None,
                   typer.Option("--at", help="Placement point X Y (pixels, y up).")] = None,
     gif: Annotated[Path | None, typer.Option("--gif", help="Write an animated GIF.")] = None,
-    max_time: Annotated[float, typer.Option(help="Time limit, seconds.")] = 20.0,
+    max_time: Annotated[float | None, typer.Option(
+        help="Time limit, seconds (default: the puzzle's).")] = None,
 ) -> None:
     """Place a tool and run the puzzle; without --tool, run the scene untouched."""
     spec = _load_or_fail(puzzle)
-    _require_positive("--max-time", max_time)
+    if max_time is not None:
+        _require_positive("--max-time", max_time)
     p = Puzzle(spec, max_time=max_time)
     action = None
     if tool is not None or at is not None:

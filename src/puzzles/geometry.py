@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from dataclasses import dataclass
 
 Point = tuple[float, float]
 Polygon = list[Point]
@@ -77,6 +78,46 @@ def bounds(points: Sequence[Sequence[float]]) -> tuple[float, float, float, floa
 def translate(vertices: Sequence[Sequence[float]], dx: float, dy: float) -> Polygon:
     """The polygon moved by ``(dx, dy)``."""
     return [(v[0] + dx, v[1] + dy) for v in vertices]
+
+
+@dataclass(frozen=True)
+class RigidParts:
+    r"""Convex parts of one rigid body, in the frame the engine builds them in.
+
+    Attributes:
+        centre: the body position, the area-weighted centroid of the parts' centroids.
+        areas: each part's signed area.
+        locals: each part's vertices relative to its own centroid.
+        offsets: each part's centroid relative to :attr:`centre`.
+        parts: each part's vertices relative to :attr:`centre` (the body frame).
+    """
+
+    centre: Point
+    areas: list[float]
+    locals: list[Polygon]
+    offsets: list[Point]
+    parts: list[Polygon]
+
+    def world_parts(self) -> list[Polygon]:
+        r"""The parts back in world coordinates (body frame plus :attr:`centre`)."""
+        gx, gy = self.centre
+        return [[(x + gx, y + gy) for x, y in part] for part in self.parts]
+
+
+def rigid_parts(polygons: Sequence[Sequence[Sequence[float]]]) -> RigidParts:
+    r"""The body frame of convex ``polygons`` moving as one body, with the reference engine's
+    float operations (each part recentred on its centroid, then offset to the body's)."""
+    polys = [[(float(x), float(y)) for x, y in p] for p in polygons]
+    cents = [centroid(v) for v in polys]
+    locals_ = [[(x - c[0], y - c[1]) for x, y in v] for v, c in zip(polys, cents, strict=True)]
+    areas = [signed_area(v) for v in locals_]
+    total = sum(areas)
+    gx = sum(c[0] * a for c, a in zip(cents, areas, strict=True)) / total
+    gy = sum(c[1] * a for c, a in zip(cents, areas, strict=True)) / total
+    offsets = [(c[0] - gx, c[1] - gy) for c in cents]
+    parts = [[(x + ox, y + oy) for x, y in verts]
+             for (ox, oy), verts in zip(offsets, locals_, strict=True)]
+    return RigidParts((gx, gy), areas, locals_, offsets, parts)
 
 
 def _is_left(start: Point, end: Point, test: Point) -> bool:

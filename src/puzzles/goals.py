@@ -4,18 +4,22 @@ A tracker is told when a solid enters or leaves a goal region (sensor begin / se
 two solids start or stop touching, and keeps the clock time at which the current success streak
 began. The puzzle is won at a clock step once ``duration - (time - t_in)`` is no longer positive,
 computed in the float-accumulated clock exactly as the reference does.
+
+A tracker knows nothing of the simulation: it reads the clock through a ``clock()`` callable
+and asks ``centre_inside(solid, region)`` whether a solid's centre lies in a region.
 """
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, Protocol
+from collections.abc import Callable
+from typing import Protocol
 
 from puzzles.spec import ANY, InGoal, Touch
 
-if TYPE_CHECKING:
-    from puzzles.world import Simulation
-
 NOT_IN = -1.0
+
+Clock = Callable[[], float]
+RegionTest = Callable[[str, str], bool]
 
 
 def _won(duration: float, time: float, t_in: float) -> bool:
@@ -41,9 +45,10 @@ class GoalTracker(Protocol):
 class _Base:
     needs_contacts = False
 
-    def __init__(self, duration: float, sim: Simulation):
+    def __init__(self, duration: float, clock: Clock, centre_inside: RegionTest):
         self.duration = duration
-        self.sim = sim
+        self.clock = clock
+        self._centre_inside = centre_inside
         self.t_in = NOT_IN
 
     def region_enter(self, solid: str, region: str) -> None:
@@ -64,21 +69,18 @@ class _Base:
     def won(self, time: float) -> bool:
         return _won(self.duration, time, self.time_in())
 
-    def _centre_inside(self, solid: str, region: str) -> bool:
-        entities = self.sim.entities
-        return entities[region].contains(entities[solid].position())
-
 
 class SpecificInGoal(_Base):
     """One target: restart at each entry; stop when its centre has left the region."""
 
-    def __init__(self, goal: str, target: str, duration: float, sim: Simulation):
-        super().__init__(duration, sim)
+    def __init__(self, goal: str, target: str, duration: float, clock: Clock,
+                 centre_inside: RegionTest):
+        super().__init__(duration, clock, centre_inside)
         self.goal, self.target = goal, target
 
     def region_enter(self, solid: str, region: str) -> None:
         if region == self.goal and solid == self.target:
-            self.t_in = self.sim.time
+            self.t_in = self.clock()
 
     def region_leave(self, solid: str, region: str) -> None:
         if region == self.goal and solid == self.target and not self._centre_inside(solid, region):
@@ -88,8 +90,9 @@ class SpecificInGoal(_Base):
 class ManyInGoal(_Base):
     """Several targets: start at the first entry; stop when the last one inside leaves."""
 
-    def __init__(self, goal: str, targets: list[str], duration: float, sim: Simulation):
-        super().__init__(duration, sim)
+    def __init__(self, goal: str, targets: list[str], duration: float, clock: Clock,
+                 centre_inside: RegionTest):
+        super().__init__(duration, clock, centre_inside)
         self.goal, self.targets = goal, set(targets)
         self.inside: list[str] = []
 
@@ -97,7 +100,7 @@ class ManyInGoal(_Base):
         if region == self.goal and solid in self.targets and solid not in self.inside:
             self.inside.append(solid)
             if len(self.inside) == 1:
-                self.t_in = self.sim.time
+                self.t_in = self.clock()
 
     def region_leave(self, solid: str, region: str) -> None:
         if region == self.goal and solid in self.inside:
@@ -109,14 +112,15 @@ class ManyInGoal(_Base):
 class AnyInGoal(_Base):
     """Any solid but the excluded ones; each keeps its own entry time."""
 
-    def __init__(self, goal: str, exclude: list[str], duration: float, sim: Simulation):
-        super().__init__(duration, sim)
+    def __init__(self, goal: str, exclude: list[str], duration: float, clock: Clock,
+                 centre_inside: RegionTest):
+        super().__init__(duration, clock, centre_inside)
         self.goal, self.exclude = goal, set(exclude)
         self.entered: dict[str, float] = {}
 
     def region_enter(self, solid: str, region: str) -> None:
         if region == self.goal and solid not in self.entered and solid not in self.exclude:
-            self.entered[solid] = self.sim.time
+            self.entered[solid] = self.clock()
 
     def region_leave(self, solid: str, region: str) -> None:
         if region == self.goal and solid in self.entered and not self._centre_inside(solid, region):
@@ -125,7 +129,7 @@ class AnyInGoal(_Base):
     def time_in(self) -> float:
         if not self.entered:
             return NOT_IN
-        return min(min(self.entered.values()), self.sim.time)
+        return min(min(self.entered.values()), self.clock())
 
 
 class Touching(_Base):
@@ -133,8 +137,9 @@ class Touching(_Base):
 
     needs_contacts = True
 
-    def __init__(self, a: str, b: str, duration: float, sim: Simulation):
-        super().__init__(duration, sim)
+    def __init__(self, a: str, b: str, duration: float, clock: Clock,
+                 centre_inside: RegionTest):
+        super().__init__(duration, clock, centre_inside)
         self.a, self.b = a, b
 
     def _matches(self, x: str, y: str) -> bool:
@@ -144,19 +149,27 @@ class Touching(_Base):
 
     def contact_begin(self, a: str, b: str) -> None:
         if self._matches(a, b):
-            self.t_in = self.sim.time
+            self.t_in = self.clock()
 
     def contact_end(self, a: str, b: str) -> None:
         if self._matches(a, b):
             self.t_in = NOT_IN
 
 
-def make_tracker(goal: InGoal | Touch, sim: Simulation) -> GoalTracker:
-    """The tracker for a goal condition."""
+def make_tracker(goal: InGoal | Touch, clock: Clock, centre_inside: RegionTest) -> GoalTracker:
+    r"""The tracker for a goal condition.
+
+    Args:
+        goal: the spec's goal condition.
+        clock: the current clock time (s), read when a streak starts.
+        centre_inside: ``centre_inside(solid, region)``, whether the solid's centre lies
+            strictly inside the region.
+    """
+    args = (goal.duration, clock, centre_inside)
     if isinstance(goal, Touch):
-        return Touching(goal.objects[0], goal.objects[1], goal.duration, sim)
+        return Touching(goal.objects[0], goal.objects[1], *args)
     if goal.any_object:
-        return AnyInGoal(goal.goal, goal.exclude, goal.duration, sim)
+        return AnyInGoal(goal.goal, goal.exclude, *args)
     if len(goal.objects) == 1:
-        return SpecificInGoal(goal.goal, goal.objects[0], goal.duration, sim)
-    return ManyInGoal(goal.goal, goal.objects, goal.duration, sim)
+        return SpecificInGoal(goal.goal, goal.objects[0], *args)
+    return ManyInGoal(goal.goal, goal.objects, *args)

@@ -64,9 +64,10 @@ import numpy as np
 import pymunk as pm
 from pymunk._chipmunk_cffi import ffi, lib
 
+from puzzles.physics import Physics
 from puzzles.puzzle import Puzzle
 from puzzles.rollout import Rollout, SettleRule
-from puzzles.spec import PuzzleSpec, parse_spec
+from puzzles.spec import PuzzleSpec, SceneObject, parse_spec
 from puzzles.world import COLTYPE_PLACED, COLTYPE_SOLID, Simulation
 
 WALL_NAMES = frozenset({"_LeftWall", "_BottomWall", "_RightWall", "_TopWall"})
@@ -184,22 +185,26 @@ def _solid_names(spec: PuzzleSpec) -> list[str]:
     return [o.name for o in spec.objects if o.kind != "goal"]
 
 
-def _fresh_simulation(spec: PuzzleSpec) -> Simulation:
+def _fresh_simulation(spec: PuzzleSpec, physics: Physics | None = None) -> Simulation:
     """A simulation whose shape caches match the bodies (compounds and containers are
     positioned after their shapes are added, so their caches are stale until reindexed)."""
-    sim = Simulation(spec)
+    sim = Simulation(spec, physics)
     for e in sim.dynamic_entities():
         sim.space.reindex_shapes_for_body(e.body)
     return sim
 
 
-def scene_contacts(spec: PuzzleSpec) -> SceneContacts:
-    """The contact structure of a scene as specified (before any step).
+def scene_contacts(spec: PuzzleSpec, physics: Physics | None = None) -> SceneContacts:
+    r"""The contact structure of a scene as specified (before any step).
 
     Two objects touch when their solid shapes overlap or touch
     (:meth:`~puzzles.world.Simulation.touching`).
+
+    Args:
+        spec: the scene.
+        physics: the physics it is built under; default the spec's own.
     """
-    sim = _fresh_simulation(spec)
+    sim = _fresh_simulation(spec, physics)
     solids = _solid_names(spec)
     everything = frozenset(solids)
     pairs = {frozenset((a, b)) for a in solids for b in sim.touching(a) & everything}
@@ -236,74 +241,59 @@ def static_groups(contacts: SceneContacts) -> list[list[str]]:
     return [g for g in groups.values() if any(n not in dynamic for n in g)]
 
 
-# ---- editing object geometry in a spec dictionary -----------------------------------------
-def _map_points(obj: dict, f: Callable[[float, float], tuple[float, float]]) -> None:
-    """Apply a point map to the geometry of one object dictionary (in place)."""
-    kind = obj["kind"]
-    if kind == "ball":
-        obj["center"] = f(*obj["center"])
-    elif kind in ("poly", "goal"):
-        obj["vertices"] = [f(*v) for v in obj["vertices"]]
-    elif kind == "compound":
-        obj["polygons"] = [[f(*v) for v in p] for p in obj["polygons"]]
-    elif kind == "segment":
-        obj["a"], obj["b"] = f(*obj["a"]), f(*obj["b"])
-    elif kind == "container":
-        obj["points"] = [f(*v) for v in obj["points"]]
-    else:  # pragma: no cover - the spec's union is closed
-        raise ValueError(f"unknown object kind {kind!r}")
-
-
-def _translate(obj: dict, dx: float, dy: float) -> None:
-    _map_points(obj, lambda x, y: (x + dx, y + dy))
-
-
-def _rigid_move(obj: dict, old: pm.Vec2d, new: pm.Vec2d, angle: float) -> None:
-    """Move an object rigidly: its body position ``old`` goes to ``new``, rotated by ``angle``."""
+# ---- moving objects -----------------------------------------------------------------------
+def _rigid_move(obj: SceneObject, old: pm.Vec2d, new: pm.Vec2d, angle: float) -> SceneObject:
+    """The object moved rigidly: its body position ``old`` goes to ``new``, rotated by
+    ``angle``."""
     c, s = math.cos(angle), math.sin(angle)
-    if obj["kind"] == "ball":  # the centre is the body position
-        obj["center"] = (new.x, new.y)
-        return
 
     def f(x: float, y: float) -> tuple[float, float]:
         rx, ry = x - old.x, y - old.y
         return (new.x + c * rx - s * ry, new.y + s * rx + c * ry)
 
-    _map_points(obj, f)
+    return obj.mapped(f)
 
 
 # ---- the noisy scene ----------------------------------------------------------------------
-def _property_noise(spec: PuzzleSpec, objs: dict[str, dict], params: NoiseParams,
+def _property_noise(spec: PuzzleSpec, objs: dict[str, SceneObject], params: NoiseParams,
                     rng: np.random.Generator) -> None:
     d = spec.world.defaults
     for o in spec.objects:
         if o.kind == "goal":
             continue
-        data = objs[o.name]
+        update = {}
         if params.density > 0 and o.dynamic:
-            data["density"] = (o.density if o.density is not None else d.density) * \
+            update["density"] = (o.density if o.density is not None else d.density) * \
                 _positive_factor(rng, params.density)
         if params.friction > 0:
-            data["friction"] = (o.friction if o.friction is not None else d.friction) * \
+            update["friction"] = (o.friction if o.friction is not None else d.friction) * \
                 _positive_factor(rng, params.friction)
         if params.elasticity > 0:
-            data["elasticity"] = (o.elasticity if o.elasticity is not None else d.elasticity) * \
-                _positive_factor(rng, params.elasticity)
+            update["elasticity"] = (o.elasticity if o.elasticity is not None else d.elasticity) \
+                * _positive_factor(rng, params.elasticity)
+        objs[o.name] = o.model_copy(update=update)
 
 
-def _static_noise(objs: dict[str, dict], contacts: SceneContacts, sd: float,
+def _static_noise(objs: dict[str, SceneObject], contacts: SceneContacts, sd: float,
                   rng: np.random.Generator) -> None:
     for group in static_groups(contacts):
         dx, dy = sd * rng.standard_normal(2)
         for name in group:
-            _translate(objs[name], float(dx), float(dy))
+            objs[name] = objs[name].translated(float(dx), float(dy))
 
 
-def _moving_noise(data: dict, objs: dict[str, dict], contacts: SceneContacts, sd: float,
-                  rng: np.random.Generator, max_attempts: int) -> None:
+def _with_objects(spec: PuzzleSpec, objs: dict[str, SceneObject], source: str) -> PuzzleSpec:
+    """``spec`` with its objects replaced by ``objs`` (by name), validated."""
+    edited = spec.model_copy(update={"objects": [objs[o.name] for o in spec.objects]})
+    return parse_spec(edited.model_dump(), source=source)
+
+
+def _moving_noise(spec: PuzzleSpec, objs: dict[str, SceneObject], contacts: SceneContacts,
+                  sd: float, rng: np.random.Generator, max_attempts: int,
+                  physics: Physics | None) -> None:
     if not contacts.dynamic:
         return
-    sim = _fresh_simulation(parse_spec(data, source="noisy scene"))
+    sim = _fresh_simulation(_with_objects(spec, objs, "noisy scene"), physics)
     sim.space.gravity = (0.0, 0.0)
     bodies = {n: sim.entities[n].body for n in contacts.dynamic}
     inertia = {n: (b.mass, b.moment) for n, b in bodies.items()}
@@ -328,7 +318,7 @@ def _moving_noise(data: dict, objs: dict[str, dict], contacts: SceneContacts, sd
                 accepted = True
                 break
         if accepted:
-            _rigid_move(objs[name], p0, pm.Vec2d(*body.position), body.angle - a0)
+            objs[name] = _rigid_move(objs[name], p0, pm.Vec2d(*body.position), body.angle - a0)
         else:
             body.position, body.angle = p0, a0
         body.velocity, body.angular_velocity = (0.0, 0.0), 0.0
@@ -338,7 +328,7 @@ def _moving_noise(data: dict, objs: dict[str, dict], contacts: SceneContacts, sd
 
 def noisy_spec(spec: PuzzleSpec, params: NoiseParams, rng: np.random.Generator, *,
                contacts: SceneContacts | None = None,
-               max_attempts: int = MAX_ATTEMPTS) -> PuzzleSpec:
+               max_attempts: int = MAX_ATTEMPTS, physics: Physics | None = None) -> PuzzleSpec:
     r"""One perceptual and property noise sample of a scene (see the module docstring).
 
     Args:
@@ -348,24 +338,27 @@ def noisy_spec(spec: PuzzleSpec, params: NoiseParams, rng: np.random.Generator, 
         rng: the random generator (advanced by the draws; nothing is drawn for zero levels).
         contacts: ``scene_contacts(spec)``, if already computed (it only depends on the spec).
         max_attempts: draws of moving-object noise per object before it is left in place.
+        physics: the physics the scene is built under to resolve moving noise; default the
+            spec's own.
 
     Returns:
         The noisy spec (``spec`` itself when ``params`` add no scene noise).
     """
     if not params.scene_noise:
         return spec
-    data = spec.model_dump()
-    objs = {o["name"]: o for o in data["objects"]}
     if params.gravity > 0:
-        data["world"]["gravity"] = spec.world.gravity * _positive_factor(rng, params.gravity)
+        g = spec.world.gravity * _positive_factor(rng, params.gravity)
+        spec = spec.model_copy(update={"world": spec.world.model_copy(update={"gravity": g})})
+    objs = {o.name: o for o in spec.objects}
     _property_noise(spec, objs, params, rng)
     if params.position_static > 0 or params.position_moving > 0:
-        contacts = contacts or scene_contacts(spec)
+        contacts = contacts or scene_contacts(spec, physics)
         if params.position_static > 0:
             _static_noise(objs, contacts, params.position_static, rng)
         if params.position_moving > 0:
-            _moving_noise(data, objs, contacts, params.position_moving, rng, max_attempts)
-    return parse_spec(data, source=f"noisy {spec.name}")
+            _moving_noise(spec, objs, contacts, params.position_moving, rng, max_attempts,
+                          physics)
+    return _with_objects(spec, objs, f"noisy {spec.name}")
 
 
 # ---- collision noise ----------------------------------------------------------------------
@@ -510,7 +503,7 @@ class MentalSimulator:
     def contacts(self) -> SceneContacts:
         """The true scene's contact structure (computed once)."""
         if self._contacts is None:
-            self._contacts = scene_contacts(self.puzzle.spec)
+            self._contacts = scene_contacts(self.puzzle.spec, self.puzzle.physics)
         return self._contacts
 
     def _fresh_seed(self) -> int:
@@ -540,7 +533,7 @@ class MentalSimulator:
                                      or self.params.position_moving) else None
         return self._cached(self._scenes, entropy, lambda: noisy_spec(
             self.puzzle.spec, self.params, rng, contacts=contacts,
-            max_attempts=self.max_attempts))
+            max_attempts=self.max_attempts, physics=self.puzzle.physics))
 
     def _simulate(self, action: Any, entropy: tuple[int, ...], record: bool) -> Rollout:
         scene_rng, collision_rng = self._generators(entropy)

@@ -15,12 +15,19 @@ from typing import Any
 
 import numpy as np
 
+from pydantic import ValidationError
+
 from puzzles.actions import ActionSpace, ToolPlacementSpace
+from puzzles.physics import Physics
 from puzzles.rollout import ILLEGAL, Rollout, SettleRule, simulate
-from puzzles.spec import PuzzleSpec
-from puzzles.world import PLACEMENT_CHECK_STEP, Simulation, ToolProbe
+from puzzles.spec import ANY, PuzzleSpec
+from puzzles.world import Simulation, ToolProbe, resolve_physics
 
 __all__ = ["Puzzle"]
+
+
+def _anywhere(x: float, y: float) -> bool:
+    return True
 
 
 class Puzzle:
@@ -28,17 +35,34 @@ class Puzzle:
 
     Args:
         spec: the puzzle specification.
-        max_time: time limit of a run, clock seconds (20 in Virtual Tools).
-        clock_step: clock seconds per recorded step (0.1 in Virtual Tools).
+        max_time: time limit of a run, clock seconds; default the physics'.
+        clock_step: clock seconds per recorded step; default the physics'.
         action_space: the class (or any callable of the puzzle) giving the puzzle's
             :class:`~puzzles.actions.ActionSpace`; default: placing one of the spec's tools.
+        physics: the run rules (:class:`~puzzles.physics.Physics`); default the spec's own
+            (``spec.physics``), as the library's and :func:`~puzzles.load_vt_level`'s specs
+            carry.
+
+    Raises:
+        ValueError: no physics (none given, none in the spec), or a ``max_time`` or
+            ``clock_step`` that is not a positive number (names the argument).
     """
 
-    def __init__(self, spec: PuzzleSpec, max_time: float = 20.0, clock_step: float = 0.1,
-                 action_space: Callable[[Puzzle], ActionSpace] = ToolPlacementSpace):
+    def __init__(self, spec: PuzzleSpec, max_time: float | None = None,
+                 clock_step: float | None = None,
+                 action_space: Callable[[Puzzle], ActionSpace] = ToolPlacementSpace, *,
+                 physics: Physics | None = None):
         self.spec = spec
-        self.max_time = max_time
-        self.clock_step = clock_step
+        physics = resolve_physics(spec, physics)
+        changes = {k: v for k, v in (("max_time", max_time), ("clock_step", clock_step))
+                   if v is not None}
+        if changes:
+            try:
+                physics = Physics(**{**dict(physics), **changes})
+            except ValidationError as err:
+                e = err.errors()[0]
+                raise ValueError(f"Puzzle {e['loc'][0]}: {e['msg']}, got {e['input']!r}") from None
+        self.physics = physics
         self._space_factory = action_space
 
     def __repr__(self) -> str:
@@ -51,6 +75,16 @@ class Puzzle:
     @property
     def tool_names(self) -> list[str]:
         return self.spec.tool_names
+
+    @property
+    def max_time(self) -> float:
+        r"""Time limit of a run, clock seconds (``physics.max_time``)."""
+        return self.physics.max_time
+
+    @property
+    def clock_step(self) -> float:
+        r"""Clock seconds per recorded step (``physics.clock_step``)."""
+        return self.physics.clock_step
 
     @property
     def width(self) -> float:
@@ -73,7 +107,7 @@ class Puzzle:
         """Objects whose arrival (or contact) the goal condition asks for."""
         g = self.spec.goal
         if g.kind == "touch":
-            return [n for n in g.objects if n != "*"]
+            return [n for n in g.objects if n != ANY]
         return (
             list(g.objects)
             if not g.any_object
@@ -85,27 +119,32 @@ class Puzzle:
         return self.action_space.check(action)
 
     def new_simulation(self, spec: PuzzleSpec | None = None) -> Simulation:
-        return Simulation(spec or self.spec, self.clock_step)
+        r"""A fresh world of ``spec`` (default the puzzle's) under the puzzle's physics."""
+        return Simulation(spec or self.spec, self.physics)
 
     def is_legal(self, action: Any) -> bool:
-        """Whether the action can be placed (inside the world, overlapping nothing)."""
+        r"""Whether the action can be placed (as the physics' placement rule says: inside the
+        world, overlapping nothing)."""
         p = self.action_space.placement(self.check_action(action))
         if not (math.isfinite(p.x) and math.isfinite(p.y)):
             return False
         return self.new_simulation().place_tool(p.parts, p.x, p.y)
 
     def legal_mask(self, actions: Iterable[Any]) -> np.ndarray:
-        """Legality of many actions at once, on one world stepped once by 1e-6 s.
+        r"""Legality of many actions at once, on one world stepped once by the placement
+        rule's ``check_step``.
 
-        The exact check (:meth:`is_legal`, :meth:`run`) steps a fresh world by 1e-6 s per part
-        placed; stepping once moves resting bodies by ~1e-10 px, so the answers agree except for
-        placements that touch an object to within that distance.
+        The exact check (:meth:`is_legal`, :meth:`run`) steps a fresh world once per part
+        placed; with Virtual Tools' 1e-6 s step, stepping once moves resting bodies by ~1e-10
+        px, so the answers agree except for placements that touch an object to within that
+        distance.
         """
-        space, w, h = self.action_space, self.width, self.height
+        space = self.action_space
+        inside = self.spec.world.contains if self.physics.placement.inside_world else _anywhere
         out = []
         for action in actions:
             p = space.placement(space.check(action))
-            out.append(math.isfinite(p.x) and math.isfinite(p.y) and 0 < p.x < w and 0 < p.y < h
+            out.append(math.isfinite(p.x) and math.isfinite(p.y) and inside(p.x, p.y)
                        and not self._probe(p.parts).overlaps(p.x, p.y))
         return np.array(out, dtype=bool)
 
@@ -120,7 +159,7 @@ class Puzzle:
     @cached_property
     def _probe_world(self) -> Simulation:
         sim = self.new_simulation()
-        sim.space.step(PLACEMENT_CHECK_STEP)
+        sim.space.step(self.physics.placement.check_step)
         return sim
 
     @cached_property
@@ -155,7 +194,8 @@ class Puzzle:
                 time limit.
 
         Returns:
-            The rollout. An illegal action has status ``"illegal"`` and was not simulated.
+            The rollout. An illegal action has status :attr:`~puzzles.rollout.Status.ILLEGAL`
+            and was not simulated.
         """
         a = None if action is None else self.check_action(action)
         sim = self.new_simulation(spec)

@@ -23,10 +23,11 @@ from PIL import Image, ImageColor, ImageDraw, ImageFont
 
 from puzzles import geometry
 from puzzles.actions import Action
+from puzzles.physics import Physics
 from puzzles.puzzle import Puzzle
 from puzzles.rollout import Rollout
 from puzzles.spec import PuzzleSpec
-from puzzles.world import TOOL_NAME, Simulation
+from puzzles.world import Simulation
 
 RGBA = tuple[int, int, int, int]
 Pose = tuple[float, float, float]
@@ -91,15 +92,6 @@ class _Item:
     window: bool = False  # draw the ball's rotation marker
 
 
-def _rigid_parts_center(polygons: Sequence[Sequence[Sequence[float]]]) -> tuple[float, float]:
-    """Body position of a rigid compound: the area-weighted centroid of its parts' centroids."""
-    cents = [geometry.centroid(p) for p in polygons]
-    areas = [geometry.signed_area(p) for p in polygons]
-    total = sum(areas)
-    return (sum(c[0] * a for c, a in zip(cents, areas, strict=True)) / total,
-            sum(c[1] * a for c, a in zip(cents, areas, strict=True)) / total)
-
-
 class _SceneGeometry:
     r"""The puzzle's shapes, prepared once, drawable at any poses.
 
@@ -108,10 +100,12 @@ class _SceneGeometry:
     ``(x, y, angle)`` a local vertex ``v`` is drawn at ``R(angle) v + (x, y)``.
     """
 
-    def __init__(self, spec: PuzzleSpec, tool_parts=None, tool_at=None, tool_color=TOOL_COLOR):
+    def __init__(self, spec: PuzzleSpec, physics: Physics | None = None, tool_parts=None,
+                 tool_at=None, tool_color=TOOL_COLOR):
         self.spec = spec
         self.width, self.height = spec.world.width, spec.world.height
-        sim = Simulation(spec)
+        sim = Simulation(spec, physics)
+        self.tool_name = sim.physics.placement.name  # the pose key of the placed tool
         self.rest: dict[str, Pose] = {}  # initial pose of each dynamic object
         self.regions: list[_Item] = []  # drawn first: goals and container insides
         self.solids: list[_Item] = []
@@ -140,13 +134,11 @@ class _SceneGeometry:
         self.tool_item: list[_Item] = []
         if tool_parts is not None:
             x, y = tool_at
-            placed = [geometry.translate(p, x, y) for p in tool_parts]
-            cx, cy = _rigid_parts_center(placed)
-            self.rest[TOOL_NAME] = (cx, cy, 0.0)
+            rigid = geometry.rigid_parts([geometry.translate(p, x, y) for p in tool_parts])
+            self.rest[self.tool_name] = (*rigid.centre, 0.0)
             fill = to_rgba(tool_color)
-            for p in placed:
-                local = np.array(p, dtype=float) - (cx, cy)
-                self.tool_item.append(_Item(TOOL_NAME, "poly", local, fill))
+            for part in rigid.parts:
+                self.tool_item.append(_Item(self.tool_name, "poly", np.array(part, float), fill))
 
     @staticmethod
     def _shape_item(shape, owner: str | None, fill: RGBA, ball: bool) -> _Item:
@@ -162,8 +154,8 @@ class _SceneGeometry:
              supersample: int = 1, tool_pose: Pose | None = None) -> Image.Image:
         r"""Draw the scene with dynamic objects at ``poses`` (name -> ``(x, y, angle)``)."""
         poses = dict(poses or {})
-        if tool_pose is not None and TOOL_NAME not in poses:
-            poses[TOOL_NAME] = tool_pose
+        if tool_pose is not None and self.tool_name not in poses:
+            poses[self.tool_name] = tool_pose
         s = scale * supersample
         size = (max(1, round(self.width * s)), max(1, round(self.height * s)))
         img = Image.new("RGB", size, BACKGROUND)
@@ -239,6 +231,11 @@ def _spec_of(puzzle: Puzzle | PuzzleSpec) -> PuzzleSpec:
     return puzzle.spec if isinstance(puzzle, Puzzle) else puzzle
 
 
+def _physics_of(puzzle: Puzzle | PuzzleSpec) -> Physics | None:
+    """The puzzle's physics (a spec's own, if it states one)."""
+    return puzzle.physics
+
+
 def draw_scene(spec: Puzzle | PuzzleSpec, poses: Mapping[str, Sequence[float]] | None = None,
                tool: ToolArg | None = None, scale: float = 1.0,
                antialias: int = 2) -> Image.Image:
@@ -255,28 +252,29 @@ def draw_scene(spec: Puzzle | PuzzleSpec, poses: Mapping[str, Sequence[float]] |
             position of the body (the polygon's area centroid, the compound's area-weighted
             centroid, the ball's centre, the container's point centroid, the segment's
             midpoint) and angle in radians, counter-clockwise. Objects not named stay where the
-            puzzle puts them. ``"PLACED"`` poses the tool (its body position being the
-            area-weighted centroid of its placed parts, as in a rollout).
+            puzzle puts them. The placed body's name (``physics.placement.name``, ``"PLACED"``
+            in Virtual Tools) poses the tool (its body position being the area-weighted
+            centroid of its placed parts, as in a rollout).
         tool: optional placed tool ``(parts, x, y)`` or ``(parts, x, y, angle)``: ``parts`` a
             tool name or a list of convex polygons relative to the placement point ``(x, y)``;
-            ``angle`` rotates it about the placement point (ignored if ``poses`` has
-            ``"PLACED"``). The tool is drawn even where placing it would be illegal.
+            ``angle`` rotates it about the placement point (ignored if ``poses`` poses the
+            placed body). The tool is drawn even where placing it would be illegal.
         scale: pixels per world unit.
         antialias: supersampling factor (1 for hard edges and exact colours).
 
     Returns:
         An RGB image of ``round(width * scale) x round(height * scale)`` pixels.
     """
-    spec = _spec_of(spec)
+    spec, physics = _spec_of(spec), _physics_of(spec)
     tool_pose = None
     if tool is None:
-        scene = _SceneGeometry(spec)
+        scene = _SceneGeometry(spec, physics)
     else:
         parts, x, y, *rest = tool
-        scene = _SceneGeometry(spec, _tool_parts(spec, parts), (float(x), float(y)))
+        scene = _SceneGeometry(spec, physics, _tool_parts(spec, parts), (float(x), float(y)))
         if rest and rest[0]:
             a = float(rest[0])
-            cx, cy, _ = scene.rest[TOOL_NAME]
+            cx, cy, _ = scene.rest[scene.tool_name]
             c, sn = math.cos(a), math.sin(a)
             dx, dy = cx - x, cy - y
             tool_pose = (x + c * dx - sn * dy, y + sn * dx + c * dy, a)
@@ -390,7 +388,7 @@ def rollout_frames(puzzle: Puzzle | PuzzleSpec, rollout: Rollout, scale: float =
     Args:
         puzzle: the puzzle that produced ``rollout``.
         rollout: a recorded rollout (``positions`` ``T x n x 2``, ``angles`` ``T x n`` for its
-            ``names``, the placed tool ``"PLACED"`` last). An illegal or unrecorded rollout
+            ``names``, the placed body :attr:`~puzzles.rollout.Rollout.placed` last). An illegal or unrecorded rollout
             gives one frame: the initial scene (with the attempted tool, for an illegal one).
         scale: pixels per world unit.
         every: keep every ``every``-th step.
@@ -400,12 +398,12 @@ def rollout_frames(puzzle: Puzzle | PuzzleSpec, rollout: Rollout, scale: float =
     Returns:
         The RGB frames.
     """
-    spec = _spec_of(puzzle)
+    spec, physics = _spec_of(puzzle), _physics_of(puzzle)
     act = rollout.action
     if act is not None and math.isfinite(act.x) and math.isfinite(act.y):
-        scene = _SceneGeometry(spec, spec.tools[act.tool], (act.x, act.y))
+        scene = _SceneGeometry(spec, physics, spec.tools[act.tool], (act.x, act.y))
     else:
-        scene = _SceneGeometry(spec)
+        scene = _SceneGeometry(spec, physics)
     size = (max(1, round(spec.world.width * scale)), max(1, round(spec.world.height * scale)))
     font = _font(max(10, round(24 * scale)))
     steps = len(rollout.times)

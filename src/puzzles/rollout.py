@@ -1,6 +1,6 @@
 """Rollouts: what one run of a puzzle recorded, and the loop that runs a prepared world.
 
-A rollout records, every clock step (0.1 s), the position, angle, velocity and axis-aligned box
+A rollout records, every clock step, the position, angle, velocity and axis-aligned box
 of every dynamic object and of the placed tool. Illegal actions are never simulated. A run ends
 at the win, at the time limit, or early once every body sleeps (nothing can move again; the
 clock alone then decides whether a goal timer already running completes). A :class:`SettleRule`
@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from enum import Enum
 from typing import Any
 
 import numpy as np
@@ -21,7 +22,29 @@ from pymunk._chipmunk import lib as _cp
 from puzzles.goals import NOT_IN
 from puzzles.world import Simulation
 
-ILLEGAL, SOLVED, UNSOLVED = "illegal", "solved", "unsolved"
+class Status(str, Enum):
+    r"""The outcome of a run, as PHYRE's ``SimulationStatus``.
+
+    A ``str`` subclass whose values are the plain words, so ``status == "solved"``, JSON dumps
+    and formatting read as the words themselves.
+    """
+
+    ILLEGAL = "illegal"
+    SOLVED = "solved"
+    UNSOLVED = "unsolved"
+
+    def __str__(self) -> str:
+        return self.value
+
+    __format__ = str.__format__
+
+    @property
+    def legal(self) -> bool:
+        r"""Whether the action was placed and simulated."""
+        return self is not Status.ILLEGAL
+
+
+ILLEGAL, SOLVED, UNSOLVED = Status.ILLEGAL, Status.SOLVED, Status.UNSOLVED
 
 
 @dataclass(frozen=True)
@@ -86,9 +109,11 @@ class Rollout:
     r"""The outcome and trajectory of one action.
 
     Attributes:
-        status: ``"illegal"``, ``"solved"`` or ``"unsolved"``.
+        status: a :class:`Status` (``"illegal"``, ``"solved"`` or ``"unsolved"``).
         time: clock time when the run stopped (the win time when solved), seconds.
-        names: ``n`` tracked objects: the puzzle's dynamic objects, then ``"PLACED"`` (the tool).
+        names: ``n`` tracked objects: the puzzle's dynamic objects, then the placed body.
+        placed: the placed body's name (the physics' ``placement.name``), ``None`` when
+            nothing was placed (no action, or an illegal one).
         times: ``T`` clock times, from 0 (right after placement).
         positions: ``T x n x 2`` body positions (centroids for polygons, centres for balls).
         angles: ``T x n`` body angles (radians).
@@ -97,7 +122,7 @@ class Rollout:
     """
 
     action: Any
-    status: str
+    status: Status
     time: float = 0.0
     names: list[str] = field(default_factory=list)
     times: np.ndarray = field(default_factory=lambda: np.zeros(0))
@@ -105,6 +130,10 @@ class Rollout:
     angles: np.ndarray = field(default_factory=lambda: np.zeros((0, 0)))
     velocities: np.ndarray = field(default_factory=lambda: np.zeros((0, 0, 2)))
     boxes: np.ndarray = field(default_factory=lambda: np.zeros((0, 0, 4)))
+    placed: str | None = None
+
+    def __post_init__(self) -> None:
+        self.status = Status(self.status)  # a plain word becomes the enum; others raise
 
     @property
     def legal(self) -> bool:
@@ -205,7 +234,7 @@ def simulate(
                 still_since = None
         if sim.won() or t >= max_time:
             break
-    out = Rollout(action, SOLVED if sim.won() else UNSOLVED, time=t)
+    out = Rollout(action, SOLVED if sim.won() else UNSOLVED, time=t, placed=sim.placed)
     return rec.fill(out) if rec else out
 
 

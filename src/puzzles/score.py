@@ -52,7 +52,6 @@ from typing import Any
 
 import numpy as np
 
-from puzzles import geometry
 from puzzles.noise import MentalSimulator
 from puzzles.puzzle import Puzzle
 from puzzles.rollout import ILLEGAL, Rollout
@@ -172,25 +171,6 @@ class _StaticGeometry:
     hulls: dict[str, np.ndarray]  # goal regions
 
 
-def _centre(obj) -> tuple[float, float]:
-    kind = obj.kind
-    if kind == "ball":
-        return tuple(obj.center)
-    if kind == "poly":
-        return geometry.centroid(obj.vertices)
-    if kind == "segment":
-        return ((obj.a[0] + obj.b[0]) / 2.0, (obj.a[1] + obj.b[1]) / 2.0)
-    if kind == "container":
-        return geometry.centroid(obj.points)
-    if kind == "compound":
-        cents = [geometry.centroid(p) for p in obj.polygons]
-        areas = [geometry.signed_area(p) for p in obj.polygons]
-        total = sum(areas)
-        return (sum(c[0] * a for c, a in zip(cents, areas, strict=True)) / total,
-                sum(c[1] * a for c, a in zip(cents, areas, strict=True)) / total)
-    return geometry.centroid(obj.vertices)  # goal
-
-
 _CACHE: weakref.WeakKeyDictionary[Puzzle, _StaticGeometry] = weakref.WeakKeyDictionary()
 _BASELINE: weakref.WeakKeyDictionary[Puzzle, tuple[PuzzleSpec, float]] = (
     weakref.WeakKeyDictionary())
@@ -201,15 +181,11 @@ def _static_geometry(puzzle: Puzzle) -> _StaticGeometry:
     if geo is not None and geo.spec is puzzle.spec:
         return geo
     spec = puzzle.spec
-    sim = Simulation(spec)
+    sim = Simulation(spec, puzzle.physics)
     boxes = {n: e.bounding_box() for n, e in sim.entities.items() if not e.dynamic and e.shapes}
-    centres = {o.name: _centre(o) for o in spec.objects}
-    hulls = {}
-    for o in spec.objects:
-        if o.kind == "goal":
-            hulls[o.name] = convex_hull(np.array(o.vertices))
-        elif o.kind == "container":
-            hulls[o.name] = convex_hull(np.array(o.points))
+    centres = {o.name: o.centroid() for o in spec.objects}
+    hulls = {o.name: convex_hull(np.array(o.control_points())) for o in spec.objects
+             if o.kind in ("goal", "container")}
     geo = _StaticGeometry(spec, centres, boxes, hulls)
     _CACHE[puzzle] = geo
     return geo

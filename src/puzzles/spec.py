@@ -1,8 +1,12 @@
 """The project's own puzzle format: validated, JSON-serialisable puzzle specifications.
 
-A puzzle is a world (size, gravity, physics step, material defaults), an ordered list of objects,
-no-placement zones, a goal condition and three tools. Loading validates every field; errors name
-the file and the field (see :func:`load_spec`). The format is documented in ``docs/format.md``.
+A puzzle is a world (size, gravity, physics step, material defaults), optionally the physics it
+runs under (:class:`~puzzles.physics.Physics`), an ordered list of objects, no-placement zones, a
+goal condition and its tools. Loading validates every field; errors name the file and the field
+(see :func:`load_spec`). The format is documented in ``docs/format.md``.
+
+The scene objects know their own geometry: :meth:`~_Shape.control_points`, :meth:`~_Shape.centroid` (the engine's body
+position), :meth:`~_Shape.bounds` and :meth:`~_Shape.mapped` / :meth:`~_Shape.translated`.
 """
 
 from __future__ import annotations
@@ -10,11 +14,13 @@ from __future__ import annotations
 import json
 import math
 from pathlib import Path
-from typing import Annotated, Literal, Union
+from collections.abc import Callable
+from typing import Annotated, Any, Literal, Union
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
 from puzzles import geometry
+from puzzles.physics import Physics
 
 Vec2 = tuple[float, float]
 Color = Union[str, tuple[int, int, int], tuple[int, int, int, int]]  # noqa: UP007 (pydantic)
@@ -53,16 +59,61 @@ class Defaults(_Strict):
 
 
 class World(_Strict):
-    """Size (px), gravity (px/s^2, pointing down) and physics substep (s) of the world."""
+    r"""Size (px), gravity (px/s^2, pointing down) and physics substep (s) of the world.
 
-    width: float = Field(600.0, gt=0)
-    height: float = Field(600.0, gt=0)
-    gravity: float = Field(200.0, ge=0)
-    substep: float = Field(0.01, gt=0)
+    Size, gravity and substep have no default: a puzzle states them (the Virtual Tools loaders
+    fill in the game's values).
+    """
+
+    width: float = Field(gt=0, allow_inf_nan=False)
+    height: float = Field(gt=0, allow_inf_nan=False)
+    gravity: float = Field(ge=0, allow_inf_nan=False)
+    substep: float = Field(gt=0, allow_inf_nan=False)
     defaults: Defaults = Defaults()
 
+    def contains(self, x: Any, y: Any) -> Any:
+        r"""Whether ``(x, y)`` lies strictly inside the world (``False`` for NaN).
 
-class _Body(_Strict):
+        Args:
+            x, y: coordinates, numbers or numpy arrays of one shape.
+
+        Returns:
+            A bool for numbers, a boolean array for arrays.
+        """
+        return (x > 0) & (x < self.width) & (y > 0) & (y < self.height)
+
+
+PointMap = Callable[[float, float], Vec2]
+
+
+class _Shape(_Strict):
+    r"""Geometry shared by scene objects: body position, box and point maps."""
+
+    def control_points(self) -> list[Vec2]:
+        r"""The points that define the shape (vertices, centre, end points), in file order."""
+        raise NotImplementedError
+
+    def centroid(self) -> Vec2:
+        r"""The engine's body position for the object: the area centroid of a polygon (the
+        area-weighted one of a compound's parts), a ball's centre, a segment's midpoint, the
+        centroid of the polygon a container's points close."""
+        return geometry.centroid(self.control_points())
+
+    def bounds(self) -> tuple[float, float, float, float]:
+        r"""``(xmin, xmax, ymin, ymax)`` of the defining points (a ball: its disc; the
+        thickness of segments and container walls is not included)."""
+        return geometry.bounds(self.control_points())
+
+    def mapped(self, f: PointMap) -> _Shape:
+        r"""A copy with every defining point ``p`` replaced by ``f(*p)`` (sizes kept)."""
+        raise NotImplementedError
+
+    def translated(self, dx: float, dy: float) -> _Shape:
+        r"""A copy moved by ``(dx, dy)``."""
+        return self.mapped(lambda x, y: (x + dx, y + dy))
+
+
+class _Body(_Shape):
     name: str = Field(min_length=1)
     dynamic: bool = False
     density: float | None = Field(None, ge=0)
@@ -80,6 +131,19 @@ class Ball(_Body):
 
     _check_center = field_validator("center")(_finite_point)
 
+    def control_points(self) -> list[Vec2]:
+        return [self.center]
+
+    def centroid(self) -> Vec2:
+        return tuple(self.center)
+
+    def bounds(self) -> tuple[float, float, float, float]:
+        (x, y), r = self.center, self.radius
+        return (x - r, x + r, y - r, y + r)
+
+    def mapped(self, f: PointMap) -> Ball:
+        return self.model_copy(update={"center": f(*self.center)})
+
 
 class Poly(_Body):
     """A convex polygon."""
@@ -88,6 +152,12 @@ class Poly(_Body):
     vertices: list[Vec2]
 
     _check_vertices = field_validator("vertices")(_convex_polygon)
+
+    def control_points(self) -> list[Vec2]:
+        return list(self.vertices)
+
+    def mapped(self, f: PointMap) -> Poly:
+        return self.model_copy(update={"vertices": [f(*v) for v in self.vertices]})
 
 
 class Compound(_Body):
@@ -106,6 +176,20 @@ class Compound(_Body):
                 raise ValueError(f"polygon {i}: {err}") from None
         return polygons
 
+    def control_points(self) -> list[Vec2]:
+        return [v for p in self.polygons for v in p]
+
+    def centroid(self) -> Vec2:
+        return geometry.rigid_parts(self.polygons).centre
+
+    def world_parts(self) -> list[list[Vec2]]:
+        r"""The parts in world coordinates as the engine builds them (body frame plus body
+        position, so the floats may differ from the file's in the last bit)."""
+        return geometry.rigid_parts(self.polygons).world_parts()
+
+    def mapped(self, f: PointMap) -> Compound:
+        return self.model_copy(update={"polygons": [[f(*v) for v in p] for p in self.polygons]})
+
 
 class Segment(_Body):
     """A thick line segment with round ends."""
@@ -116,6 +200,15 @@ class Segment(_Body):
     width: float = Field(gt=0)
 
     _check_ends = field_validator("a", "b")(_finite_point)
+
+    def control_points(self) -> list[Vec2]:
+        return [self.a, self.b]
+
+    def centroid(self) -> Vec2:
+        return ((self.a[0] + self.b[0]) / 2.0, (self.a[1] + self.b[1]) / 2.0)
+
+    def mapped(self, f: PointMap) -> Segment:
+        return self.model_copy(update={"a": f(*self.a), "b": f(*self.b)})
 
 
 class Container(_Body):
@@ -133,8 +226,14 @@ class Container(_Body):
             _finite_point(p)
         return points
 
+    def control_points(self) -> list[Vec2]:
+        return list(self.points)
 
-class Goal(_Strict):
+    def mapped(self, f: PointMap) -> Container:
+        return self.model_copy(update={"points": [f(*v) for v in self.points]})
+
+
+class Goal(_Shape):
     """A goal region: a convex polygon that detects objects but does not collide."""
 
     kind: Literal["goal"] = "goal"
@@ -143,6 +242,12 @@ class Goal(_Strict):
     color: Color = "green"
 
     _check_vertices = field_validator("vertices")(_convex_polygon)
+
+    def control_points(self) -> list[Vec2]:
+        return list(self.vertices)
+
+    def mapped(self, f: PointMap) -> Goal:
+        return self.model_copy(update={"vertices": [f(*v) for v in self.vertices]})
 
 
 SceneObject = Annotated[
@@ -204,12 +309,14 @@ class PuzzleSpec(_Strict):
 
     ``tools`` maps each tool name to its convex parts, vertices relative to the placement point.
     ``placement_hints`` are optional rectangles where tools may sensibly go (the level files'
-    ``white`` areas); they do not restrict legality.
+    ``white`` areas); they do not restrict legality. ``physics`` is the puzzle's own run rules;
+    without it, whoever builds a :class:`~puzzles.puzzle.Puzzle` supplies them (its family).
     """
 
     name: str = Field(min_length=1)
     description: str = ""
-    world: World = World()
+    world: World
+    physics: Physics | None = None
     objects: list[SceneObject] = Field(min_length=1)
     zones: list[Zone] = []
     goal: GoalCondition
@@ -280,11 +387,22 @@ def _compact_json(value, indent: int = 0, width: int = 100) -> str:
     return "{\n" + ",\n".join(items) + "\n" + " " * indent + "}"
 
 
+_REMEDY = {
+    "world": "the format has no default world: state width, height, gravity and substep "
+             "(a Virtual Tools level file loads with load_vt_level, which fills in the game's)",
+    "physics": "state clock_step, max_time, substep_rule, sleep_threshold and placement, or "
+               "drop the section and let the puzzle's family supply its physics",
+}
+
+
 def _format_errors(err: ValidationError) -> str:
     lines = []
     for e in err.errors():
         loc = ".".join(str(p) for p in e["loc"])
-        lines.append(f"  {loc}: {e['msg']}")
+        msg = e["msg"]
+        if e["type"] == "missing" and e["loc"] and e["loc"][0] in _REMEDY:
+            msg += f" ({_REMEDY[e['loc'][0]]})"
+        lines.append(f"  {loc}: {msg}")
     return "\n".join(lines)
 
 

@@ -1,10 +1,12 @@
-"""A pymunk world built from a :class:`~puzzles.spec.PuzzleSpec`, stepped as the reference engine.
+"""A pymunk world built from a :class:`~puzzles.spec.PuzzleSpec` and run by a
+:class:`~puzzles.physics.Physics`.
 
-This module reproduces the physics of the virtual-tools-backbone engine (pymunk 6.4.0):
-objects are created and added to the space in the same order and with the same masses, moments
-and shapes; the clock advances 0.1 s per step while the physics runs ``floor(0.1 / substep)``
-substeps plus the reference's remainder substep (11 substeps of 0.01 s); goal timers use the
-float-accumulated clock; the legality check steps the space by 1e-6 s per tool part.
+Objects are created and added to the space in the spec's order with the reference engine's
+masses, moments and shapes (virtual-tools-backbone, pymunk 6.4.0); each clock step advances the
+float-accumulated clock by ``physics.clock_step`` and runs the substeps of
+``physics.substep_rule``; goal timers read that clock; a placement is checked as
+``physics.placement`` says (with Virtual Tools' rule the space is stepped by a hair before each
+part's overlap test, as the reference does).
 """
 
 from __future__ import annotations
@@ -18,6 +20,7 @@ from pymunk._chipmunk import lib as _cp
 
 from puzzles import geometry
 from puzzles.goals import GoalTracker, make_tracker
+from puzzles.physics import Physics
 from puzzles.spec import PuzzleSpec
 
 COLTYPE_SOLID = 100
@@ -25,10 +28,6 @@ COLTYPE_SENSOR = 101
 COLTYPE_PLACED = 102
 COLTYPE_BLOCKED = 103
 COLTYPE_CHECKER = 104
-
-TOOL_NAME = "PLACED"
-SLEEP_TIME_THRESHOLD = 5.0
-PLACEMENT_CHECK_STEP = 1e-6
 
 
 @dataclass
@@ -99,39 +98,60 @@ def _sensor(body: pm.Body, vertices, name: str, coltype: int) -> pm.Shape:
     return shape
 
 
+def resolve_physics(spec: PuzzleSpec, physics: Physics | None) -> Physics:
+    r"""``physics``, else the spec's own.
+
+    Raises:
+        ValueError: neither is given (names the puzzle and the remedy).
+    """
+    physics = physics if physics is not None else spec.physics
+    if physics is None:
+        raise ValueError(f"puzzle {spec.name!r} states no physics: give it a 'physics' section "
+                         "or pass physics=... (Virtual Tools: "
+                         "puzzles.families.vt.physics.VT_PHYSICS)")
+    if not isinstance(physics, Physics):
+        raise ValueError(f"physics must be a puzzles.physics.Physics, got {physics!r}")
+    return physics
+
+
 @dataclass
 class Simulation:
     r"""A live world: the pymunk space, its entities, the goal tracker and the clock.
 
     Args:
         spec: the puzzle.
-        clock_step: seconds of clock per :meth:`step` (0.1 in Virtual Tools).
+        physics: the run rules; default the spec's own (``spec.physics``).
+
+    Raises:
+        ValueError: no physics is given and the spec has none.
     """
 
     spec: PuzzleSpec
-    clock_step: float = 0.1
+    physics: Physics | None = None
     space: pm.Space = field(init=False)
     entities: dict[str, Entity] = field(init=False, default_factory=dict)
     tracker: GoalTracker = field(init=False)
     time: float = field(init=False, default=0.0)
+    placed: str | None = field(init=False, default=None)
 
     def __post_init__(self) -> None:
+        self.physics = resolve_physics(self.spec, self.physics)
         w = self.spec.world
+        self.clock_step = self.physics.clock_step
         self.space = pm.Space()
         self.space.gravity = (0, -w.gravity)
-        self.space.sleep_time_threshold = SLEEP_TIME_THRESHOLD
+        self.space.sleep_time_threshold = self.physics.sleep_threshold
         self._static = self.space.static_body
         for obj in self.spec.objects:
             self.entities[obj.name] = self._add_object(obj)
         for zone in self.spec.zones:
             self.space.add(_sensor(self._static, zone.vertices, zone.name, COLTYPE_BLOCKED))
-        self.tracker = make_tracker(self.spec.goal, self)
+        self.tracker = make_tracker(self.spec.goal, lambda: self.time, self._centre_inside)
         self._install_handlers()
-        n_sub = int(math.floor(self.clock_step / w.substep))
-        remainder = w.substep % self.clock_step
-        self.substeps = [w.substep] * n_sub  # physics steps (s) per clock step
-        if remainder / w.substep > 0.01:
-            self.substeps.append(remainder)
+        self.substeps = self.physics.substeps(w.substep)  # physics steps (s) per clock step
+
+    def _centre_inside(self, solid: str, region: str) -> bool:
+        return self.entities[region].contains(self.entities[solid].position())
 
     # ---- building -------------------------------------------------------------------------
     def _material(self, obj) -> tuple[float, float, float]:
@@ -146,15 +166,7 @@ class Simulation:
             sensor = _sensor(self._static, obj.vertices, obj.name, COLTYPE_SENSOR)
             self.space.add(sensor)
             return Entity(obj.name, "goal", None, [], sensor)
-        density, friction, elasticity = self._material(obj)
-        builder = {
-            "poly": self._add_poly,
-            "ball": self._add_ball,
-            "segment": self._add_segment,
-            "compound": self._add_compound,
-            "container": self._add_container,
-        }[obj.kind]
-        return builder(obj, density, friction, elasticity)
+        return getattr(self, f"_add_{obj.kind}")(obj, *self._material(obj))
 
     def _add_poly(self, obj, density, friction, elasticity, coltype=COLTYPE_SOLID) -> Entity:
         verts = [(float(x), float(y)) for x, y in obj.vertices]
@@ -223,26 +235,18 @@ class Simulation:
                 self.space.add(shape)
                 shapes.append(shape)
             return Entity(name, "compound", None, shapes)
-        cents = [geometry.centroid(v) for v in polys]
-        locals_ = [[(x - c[0], y - c[1]) for x, y in v] for v, c in zip(polys, cents)]
-        areas = [geometry.signed_area(v) for v in locals_]
-        total = sum(areas)
-        gx = sum(c[0] * a for c, a in zip(cents, areas)) / total
-        gy = sum(c[1] * a for c, a in zip(cents, areas)) / total
+        rigid = geometry.rigid_parts(polys)
         moment = 0.0
-        parts = []
-        for c, a, verts in zip(cents, areas, locals_):
-            off = (c[0] - gx, c[1] - gy)
+        for a, verts, off in zip(rigid.areas, rigid.locals, rigid.offsets, strict=True):
             moment += pm.moment_for_poly(density * a, verts, off)
-            parts.append([(x + off[0], y + off[1]) for x, y in verts])
-        body = pm.Body(total * density, moment)
+        body = pm.Body(sum(rigid.areas) * density, moment)
         self.space.add(body)
         shapes = []
-        for verts in parts:
+        for verts in rigid.parts:
             shape = _shape_common(pm.Poly(body, verts), name, friction, elasticity, coltype)
             self.space.add(shape)
             shapes.append(shape)
-        body.position = (gx, gy)
+        body.position = rigid.centre
         return Entity(name, "compound", body, shapes)
 
     def _add_container(self, obj, density, friction, elasticity) -> Entity:
@@ -304,38 +308,49 @@ class Simulation:
 
     # ---- placing a tool -------------------------------------------------------------------
     def overlaps(self, vertices: Sequence[Sequence[float]], step: bool = True) -> bool:
-        """Whether a convex polygon (world coordinates) overlaps any shape, sensors included.
+        r"""Whether a convex polygon (world coordinates) overlaps any shape (sensors included
+        unless the placement rule says they do not block).
 
-        With ``step``, steps the space by 1e-6 s first, as the reference engine's check does.
+        With ``step``, first steps the space by the placement rule's ``check_step``, as the
+        reference engine's check does.
         """
+        rule = self.physics.placement
         probe = pm.Poly(pm.Body(1, 1), [tuple(v) for v in vertices])
         probe.collision_type = COLTYPE_CHECKER
         probe.sensor = True
         if step:
-            self.space.step(PLACEMENT_CHECK_STEP)
-        return len(self.space.shape_query(probe)) > 0
+            self.space.step(rule.check_step)
+        hits = self.space.shape_query(probe)
+        if not rule.sensors_block:
+            hits = [h for h in hits if not h.shape.sensor]
+        return len(hits) > 0
 
     def probe(self, parts: Sequence[Sequence[Sequence[float]]]) -> ToolProbe:
         """A reusable overlap check of a tool's parts (relative to its placement point)."""
         return ToolProbe(self, parts)
 
     def place_tool(self, parts: Sequence[Sequence[Sequence[float]]], x: float, y: float) -> bool:
-        """Place a tool (convex parts relative to the placement point) if legal.
+        r"""Place a tool (convex parts relative to the placement point) if legal.
+
+        Legal as the physics' placement rule says (inside the world, overlapping nothing).
 
         Returns:
             Whether the placement was legal; only then is the tool added, as a dynamic compound
-            with the world's default material.
+            with the world's default material, named ``physics.placement.name``
+            (:attr:`placed`).
         """
+        rule = self.physics.placement
         w = self.spec.world
-        if not (0 < x < w.width and 0 < y < w.height):
+        if rule.inside_world and not w.contains(x, y):
             return False
         placed = [geometry.translate(p, x, y) for p in parts]
         if any(self.overlaps(p) for p in placed):
             return False
         d = w.defaults
-        self.entities[TOOL_NAME] = self._add_rigid_parts(
-            TOOL_NAME, placed, d.density, d.friction, d.elasticity, COLTYPE_PLACED
+        self.entities[rule.name] = self._add_rigid_parts(
+            rule.name, placed, d.density, d.friction, d.elasticity, COLTYPE_PLACED
         )
+        self.placed = rule.name
         return True
 
     # ---- running --------------------------------------------------------------------------
@@ -395,8 +410,15 @@ class ToolProbe:
             shape.collision_type = COLTYPE_CHECKER
             shape.sensor = True
             self.shapes.append(shape)
+        if not sim.physics.placement.sensors_block:
+            self.overlaps = self._overlaps_solids  # keeps the usual check free of the filter
 
     def overlaps(self, x: float, y: float) -> bool:
-        """Whether the tool placed at ``(x, y)`` overlaps any shape, sensors included."""
+        r"""Whether the tool placed at ``(x, y)`` overlaps any shape (sensors included unless
+        the placement rule says they do not block)."""
         self.body.position = (x, y)
         return any(self.space.shape_query(s) for s in self.shapes)
+
+    def _overlaps_solids(self, x: float, y: float) -> bool:
+        self.body.position = (x, y)
+        return any(not h.shape.sensor for s in self.shapes for h in self.space.shape_query(s))

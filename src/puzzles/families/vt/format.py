@@ -3,7 +3,9 @@
 A level file has top-level ``world``, ``tools``, ``toolNames`` and ``sucText``; ``world`` holds
 ``dims``, ``bts``, ``gravity``, ``defaults``, ``objects`` (``Poly``, ``Ball``, ``Segment``,
 ``Container``, ``Goal``, ``Compound``; density 0 means static), ``blocks`` (no-placement zones),
-``gcond`` and optionally ``white`` (placement hints).
+``gcond`` and optionally ``white`` (placement hints). Missing ``dims``, ``gravity`` and ``bts``
+take the game's values (:data:`~puzzles.families.vt.physics.VT_WORLD`), and a loaded level runs
+under :data:`~puzzles.families.vt.physics.VT_PHYSICS` (the file format has no field for it).
 """
 
 from __future__ import annotations
@@ -11,6 +13,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
+from puzzles.families.vt.physics import VT_PHYSICS, VT_WORLD
 from puzzles.spec import (
     ANY,
     Defaults,
@@ -137,12 +140,12 @@ def from_vt_dict(data: dict, name: str, source: str = "<dict>") -> PuzzleSpec:
         friction=d.number("friction", 0.5),
         elasticity=d.number("elasticity", 0.5),
     )
-    dims = w.get("dims", [600, 600])
+    dims = w.get("dims", [VT_WORLD["width"], VT_WORLD["height"]])
     world = World(
         width=dims[0],
         height=dims[1],
-        gravity=w.number("gravity", 200),
-        substep=w.number("bts", 0.01),
+        gravity=w.number("gravity", VT_WORLD["gravity"]),
+        substep=w.number("bts", VT_WORLD["substep"]),
         defaults=defaults,
     )
     objs = w.sub("objects")
@@ -159,6 +162,7 @@ def from_vt_dict(data: dict, name: str, source: str = "<dict>") -> PuzzleSpec:
         "name": name,
         "description": top.get("sucText", ""),
         "world": world.model_dump(),
+        "physics": VT_PHYSICS.model_dump(),
         "objects": objects,
         "zones": zones,
         "goal": _goal_entry(w.sub("gcond")),
@@ -242,7 +246,15 @@ def _vt_goal(g) -> dict:
 
 
 def to_vt_dict(spec: PuzzleSpec) -> dict:
-    """Convert a :class:`PuzzleSpec` into a Virtual Tools level dictionary."""
+    r"""Convert a :class:`PuzzleSpec` into a Virtual Tools level dictionary.
+
+    Raises:
+        ValueError: the spec states physics other than Virtual Tools' (the format cannot
+            store it).
+    """
+    if spec.physics is not None and spec.physics != VT_PHYSICS:
+        raise ValueError(f"puzzle {spec.name!r}: the Virtual Tools format stores no physics and "
+                         "its levels run under VT_PHYSICS; save it with save_spec instead")
     w = spec.world
     world: dict[str, Any] = {
         "dims": [w.width, w.height],

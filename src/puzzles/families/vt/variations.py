@@ -215,26 +215,6 @@ def _reversed_stored(shape, offset: Point | None = None) -> list[Point]:
     return [(v.x, v.y) for v in reversed(verts)]
 
 
-def _compound_world_parts(polygons: Sequence[Sequence[Point]]) -> list[list[Point]]:
-    """A dynamic compound's polygons in world coordinates, in file order.
-
-    Mirrors the construction in :mod:`puzzles.world` (each part recentred on its centroid, then
-    offset to the body's centre of mass), so the floats are the ones the reference reads back.
-    """
-    polys = [[(float(x), float(y)) for x, y in p] for p in polygons]
-    cents = [geometry.centroid(v) for v in polys]
-    locals_ = [[(x - c[0], y - c[1]) for x, y in v] for v, c in zip(polys, cents, strict=True)]
-    areas = [geometry.signed_area(v) for v in locals_]
-    total = sum(areas)
-    gx = sum(c[0] * a for c, a in zip(cents, areas, strict=True)) / total
-    gy = sum(c[1] * a for c, a in zip(cents, areas, strict=True)) / total
-    parts = []
-    for c, verts in zip(cents, locals_, strict=True):
-        ox, oy = c[0] - gx, c[1] - gy
-        parts.append([((x + ox) + gx, (y + oy) + gy) for x, y in verts])
-    return parts
-
-
 def _container_relative(points: Sequence[Point]) -> list[Point]:
     cx, cy = geometry.centroid(points)
     return [(float(x) - cx, float(y) - cy) for x, y in points]
@@ -258,7 +238,7 @@ class _Scene:
         if o.kind == "compound":
             if e.body is None:
                 return [[(float(x), float(y)) for x, y in p] for p in o.polygons]
-            return _compound_world_parts(o.polygons)
+            return o.world_parts()
         if o.kind == "container":
             return [(float(x), float(y)) for x, y in o.points]
         if o.kind == "ball":
@@ -458,19 +438,6 @@ def is_wall(obj: Any) -> bool:
     return obj.name.startswith("_")
 
 
-def _object_box(obj: Any) -> Box:
-    if obj.kind == "ball":
-        (x, y), r = obj.center, obj.radius
-        return (x - r, x + r, y - r, y + r)
-    if obj.kind == "compound":
-        return geometry.bounds([p for poly in obj.polygons for p in poly])
-    if obj.kind == "container":
-        return geometry.bounds(obj.points)
-    if obj.kind == "segment":
-        return geometry.bounds([obj.a, obj.b])
-    return geometry.bounds(obj.vertices)
-
-
 def _overlapping(sim: Simulation, tolerance: float, only: str | None = None
                  ) -> set[frozenset[str]]:
     ents = [e for e in sim.entities.values() if e.shapes]
@@ -626,7 +593,7 @@ def _place_axis(lo: float, hi: float, size: float, shift: float, limit: float, m
 def _random_box(obj: Any, rng: np.random.Generator, world: tuple[float, float],
                 position_jitter: float, scale_jitter: float, anchor_edges: bool,
                 margin: float) -> Box | None:
-    x0, x1, y0, y1 = _object_box(obj)
+    x0, x1, y0, y1 = obj.bounds()
     if x1 - x0 <= 0 or y1 - y0 <= 0:  # a straight horizontal or vertical segment
         return None
     sx, sy = (1 + rng.uniform(-scale_jitter, scale_jitter, size=2)).tolist()
@@ -687,7 +654,7 @@ def random_template(base: PuzzleSpec, rng: np.random.Generator, objects: Sequenc
     for k in rng.permutation(len(objects)).tolist():
         name = objects[k]
         obj = base.object(name)
-        prev = _object_box(obj)
+        prev = obj.bounds()
         for _ in range(tries_per_object):
             new = _random_box(obj, rng, world, position_jitter, scale_jitter, anchor_edges,
                               margin)

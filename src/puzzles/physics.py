@@ -1,0 +1,90 @@
+r"""How a puzzle's world runs: clock, time limit, substeps, sleep and placement, as data.
+
+A :class:`Physics` holds the rules the engine follows that are not part of the scene itself
+(the scene's size, gravity, physics substep and materials are the spec's ``world``): how many
+physics substeps a clock step runs (:attr:`Physics.substep_rule`), the clock step, the time
+limit, when bodies fall asleep, and what makes a placement legal (:class:`PlacementRule`). The
+engine knows no benchmark's values: a family defines its own (Virtual Tools:
+:data:`puzzles.families.vt.physics.VT_PHYSICS`) and a puzzle file may state them in its
+``physics`` section (``docs/format.md``).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Literal
+
+from pydantic import BaseModel, ConfigDict, Field
+
+__all__ = ["Physics", "PlacementRule", "SUBSTEP_RULES"]
+
+SUBSTEP_RULES = ("remainder", "exact")
+"""The names :attr:`Physics.substep_rule` accepts."""
+
+
+class _Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+class PlacementRule(_Strict):
+    r"""What makes placing a body legal, and what the placed body is called.
+
+    Attributes:
+        check_step: seconds the space is stepped before each part's overlap test (the
+            reference engine's check steps it once per part, which moves resting bodies by a
+            hair).
+        inside_world: the placement point must lie strictly inside the world
+            (:meth:`~puzzles.spec.World.contains`).
+        sensors_block: overlapping a sensor (goal region, container inside, no-placement zone)
+            makes the placement illegal, not only overlapping a solid.
+        name: the placed body's name, in the simulation and in rollouts
+            (:attr:`~puzzles.rollout.Rollout.placed`).
+    """
+
+    check_step: float = Field(gt=0, allow_inf_nan=False)
+    inside_world: bool = True
+    sensors_block: bool = True
+    name: str = Field(min_length=1)
+
+
+class Physics(_Strict):
+    r"""The run rules of a puzzle (see the module docstring).
+
+    Attributes:
+        clock_step: clock seconds per step; one trajectory row is recorded per step.
+        max_time: time limit of a run, clock seconds.
+        substep_rule: how a clock step splits into physics substeps of the world's ``substep``
+            (:meth:`substeps`): ``"exact"`` runs ``clock_step`` seconds of physics per step;
+            ``"remainder"`` is the Virtual Tools engine's rule, ``floor(clock_step / substep)``
+            substeps plus a last one of ``substep % clock_step`` when that exceeds 1 % of a
+            substep (with ``substep < clock_step`` it is a whole extra substep: 0.1 s of clock
+            runs 0.11 s of physics).
+        sleep_threshold: seconds of idleness after which Chipmunk puts a body to sleep
+            (``inf``: never).
+        placement: the legality rule of placements.
+    """
+
+    clock_step: float = Field(gt=0, allow_inf_nan=False)
+    max_time: float = Field(gt=0, allow_inf_nan=False)
+    substep_rule: Literal["remainder", "exact"]
+    sleep_threshold: float = Field(gt=0)
+    placement: PlacementRule
+
+    def substeps(self, substep: float) -> list[float]:
+        r"""The physics steps (s) of one clock step, for a world substep of ``substep`` s.
+
+        Raises:
+            ValueError: ``substep`` is not a positive finite number.
+        """
+        if not (math.isfinite(substep) and substep > 0):
+            raise ValueError(f"world.substep must be a positive number, got {substep!r}")
+        if self.substep_rule == "remainder":
+            n = int(math.floor(self.clock_step / substep))
+            remainder = substep % self.clock_step
+        else:  # the tolerance keeps 0.1 / 0.01 = 10.000000000000002 from losing a step
+            n = int(math.floor(self.clock_step / substep + 1e-9))
+            remainder = self.clock_step - n * substep
+        steps = [substep] * n
+        if remainder / substep > 0.01:
+            steps.append(remainder)
+        return steps
