@@ -164,7 +164,7 @@ def test_compound_readback_matches_engine():
     from puzzles.world import Simulation
 
     base = load_puzzle_spec("Catapult")
-    ours = _Scene(base).points("Catapult")
+    ours = _Scene(base).read_back("Catapult").polygons
     ent = Simulation(base).entities["Catapult"]
     pos = ent.body.position
     engine = [{tuple(v + pos) for v in s.get_vertices()} for s in ent.shapes]

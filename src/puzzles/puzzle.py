@@ -14,7 +14,6 @@ from functools import cached_property
 from typing import Any
 
 import numpy as np
-
 from pydantic import ValidationError
 
 from puzzles.actions import ActionSpace, ToolPlacementSpace

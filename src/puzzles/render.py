@@ -388,8 +388,9 @@ def rollout_frames(puzzle: Puzzle | PuzzleSpec, rollout: Rollout, scale: float =
     Args:
         puzzle: the puzzle that produced ``rollout``.
         rollout: a recorded rollout (``positions`` ``T x n x 2``, ``angles`` ``T x n`` for its
-            ``names``, the placed body :attr:`~puzzles.rollout.Rollout.placed` last). An illegal or unrecorded rollout
-            gives one frame: the initial scene (with the attempted tool, for an illegal one).
+            ``names``, the placed body :attr:`~puzzles.rollout.Rollout.placed` last). An
+            illegal or unrecorded rollout gives one frame: the initial scene (with the
+            attempted tool, for an illegal one).
         scale: pixels per world unit.
         every: keep every ``every``-th step.
         label: write the clock time (and the outcome on the last frame) in the corner.

@@ -22,6 +22,7 @@ from pymunk._chipmunk import lib as _cp
 from puzzles.goals import NOT_IN
 from puzzles.world import Simulation
 
+
 class Status(str, Enum):
     r"""The outcome of a run, as PHYRE's ``SimulationStatus``.
 

@@ -5,16 +5,18 @@ runs under (:class:`~puzzles.physics.Physics`), an ordered list of objects, no-p
 goal condition and its tools. Loading validates every field; errors name the file and the field
 (see :func:`load_spec`). The format is documented in ``docs/format.md``.
 
-The scene objects know their own geometry: :meth:`~_Shape.control_points`, :meth:`~_Shape.centroid` (the engine's body
-position), :meth:`~_Shape.bounds` and :meth:`~_Shape.mapped` / :meth:`~_Shape.translated`.
+The scene objects know their own geometry: :meth:`~_Shape.control_points`,
+:meth:`~_Shape.centroid` (the engine's body position), :meth:`~_Shape.bounds` and
+:meth:`~_Shape.mapped` / :meth:`~_Shape.translated`; the world knows its inside
+(:meth:`World.contains`).
 """
 
 from __future__ import annotations
 
 import json
 import math
-from pathlib import Path
 from collections.abc import Callable
+from pathlib import Path
 from typing import Annotated, Any, Literal, Union
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator

@@ -41,7 +41,7 @@ random sample solves it.
 from __future__ import annotations
 
 import math
-from collections.abc import Iterable, Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Literal
@@ -55,6 +55,7 @@ from puzzles.puzzle import Puzzle
 from puzzles.spec import (
     PuzzleFormatError,
     PuzzleSpec,
+    SceneObject,
     parse_spec,
     read_json,
     save_spec,
@@ -227,96 +228,66 @@ class _Scene:
         self.spec = spec
         self.sim = Simulation(spec)
 
-    def points(self, name: str) -> Any:
-        """Absolute geometry as read back: vertices, points, polygons or (centre, radius)."""
+    def read_back(self, name: str) -> SceneObject:
+        r"""The object with its geometry as the reference reads it back from the built world:
+        a polygon's or goal's stored vertices reversed, a dynamic compound's parts in world
+        coordinates, anything else the file's coordinates as floats."""
         o = self.spec.object(name)
         e = self.sim.entities[name]
         if o.kind == "goal":
-            return _reversed_stored(e.sensor)
+            return o.model_copy(update={"vertices": _reversed_stored(e.sensor)})
         if o.kind == "poly":
-            return _reversed_stored(e.shapes[0], None if e.body is None else e.body.position)
-        if o.kind == "compound":
-            if e.body is None:
-                return [[(float(x), float(y)) for x, y in p] for p in o.polygons]
-            return o.world_parts()
-        if o.kind == "container":
-            return [(float(x), float(y)) for x, y in o.points]
-        if o.kind == "ball":
-            return (tuple(map(float, o.center)), float(o.radius))
-        return [tuple(map(float, o.a)), tuple(map(float, o.b))]  # segment
+            pos = None if e.body is None else e.body.position
+            return o.model_copy(update={"vertices": _reversed_stored(e.shapes[0], pos)})
+        if o.kind == "compound" and e.body is not None:
+            return o.model_copy(update={"polygons": o.world_parts()})
+        return o.mapped(lambda x, y: (float(x), float(y)))
 
     def link_box(self, name: str) -> tuple[int, int, int, int]:
         """The reference's ``get_area_around_object(margin=0)``: int-truncated box."""
-        o = self.spec.object(name)
-        e = self.sim.entities[name]
-        if o.kind == "ball":
-            (x, y), r = self.points(name)
-            box = (x - r, x + r, y - r, y + r)
-        elif o.kind == "container":
+        o = self.read_back(name)
+        if o.kind == "container":  # the walls' stored vertices, thickness included
+            e = self.sim.entities[name]
             pos = None if e.body is None else e.body.position
-            pts = [p for s in e.shapes for p in _reversed_stored(s, pos)]
-            box = geometry.bounds(pts)
-        elif o.kind == "compound":
-            box = geometry.bounds([p for part in self.points(name) for p in part])
+            box = geometry.bounds([p for s in e.shapes for p in _reversed_stored(s, pos)])
         elif o.kind == "segment":
             r = o.width / 2
-            x0, x1, y0, y1 = geometry.bounds(self.points(name))
+            x0, x1, y0, y1 = o.bounds()
             box = (x0 - r, x1 + r, y0 - r, y1 + r)
         else:
-            box = geometry.bounds(self.points(name))
+            box = o.bounds()
         return tuple(int(v) for v in box)
 
 
-def _map_points(points: Iterable[Point], prev: Box, new: Box) -> list[Point]:
+def _box_map(prev: Box, new: Box) -> Callable[[float, float], Point]:
+    """The map of box ``prev`` onto box ``new`` (independent x and y scales)."""
     ox0, ox1, oy0, oy1 = prev
     nx0, nx1, ny0, ny1 = new
     ow, oh, nw, nh = ox1 - ox0, oy1 - oy0, nx1 - nx0, ny1 - ny0
-    return [((x - ox0) / ow * nw + nx0, (y - oy0) / oh * nh + ny0) for x, y in points]
+    return lambda x, y: ((x - ox0) / ow * nw + nx0, (y - oy0) / oh * nh + ny0)
 
 
 def _box_distance(a: Box, b: Sequence[float]) -> float:
     return max(abs(u - v) for u, v in zip(a, b, strict=True))
 
 
-def _mapped(scene: _Scene, name: str, prev: Box, new: Box) -> dict:
-    o = scene.spec.object(name)
+def _mapped(scene: _Scene, name: str, prev: Box, new: Box) -> SceneObject:
+    """The object mapped from box ``prev`` onto box ``new`` (step 1 of the module docstring)."""
+    o = scene.read_back(name)
     if o.kind == "ball":
         nx0, nx1, ny0, ny1 = new
-        return {"center": ((nx0 + nx1) / 2, (ny0 + ny1) / 2), "radius": (nx1 - nx0) / 2}
-    if o.kind == "compound":
-        return {"polygons": [_map_points(p, prev, new) for p in scene.points(name)]}
-    if o.kind == "container":
-        pts = scene.points(name)
-        if o.dynamic:  # the reference's templates give dynamic containers' boxes in this frame
-            rel = _container_relative(pts)
-            if _box_distance(prev, geometry.bounds(rel)) < _box_distance(prev,
-                                                                       geometry.bounds(pts)):
-                pts = rel
-        return {"points": _map_points(pts, prev, new)}
-    if o.kind == "segment":
-        a, b = _map_points(scene.points(name), prev, new)
-        return {"a": a, "b": b}
-    return {"vertices": _map_points(scene.points(name), prev, new)}  # poly, goal
+        return o.model_copy(update={"center": ((nx0 + nx1) / 2, (ny0 + ny1) / 2),
+                                    "radius": (nx1 - nx0) / 2})
+    if o.kind == "container" and o.dynamic:
+        # the reference's templates give dynamic containers' boxes in this frame
+        rel = _container_relative(o.points)
+        if _box_distance(prev, geometry.bounds(rel)) < _box_distance(prev, o.bounds()):
+            o = o.model_copy(update={"points": rel})
+    return o.mapped(_box_map(prev, new))
 
 
-def _translated(scene: _Scene, name: str, dx: float, dy: float) -> dict:
-    o = scene.spec.object(name)
-    pts = scene.points(name)
-    if o.kind == "ball":
-        (x, y), _ = pts
-        return {"center": (x + dx, y + dy)}
-    if o.kind == "compound":
-        return {"polygons": [geometry.translate(p, dx, dy) for p in pts]}
-    if o.kind == "container":
-        return {"points": geometry.translate(pts, dx, dy)}
-    if o.kind == "segment":
-        a, b = geometry.translate(pts, dx, dy)
-        return {"a": a, "b": b}
-    return {"vertices": geometry.translate(pts, dx, dy)}
-
-
-def _replace(spec: PuzzleSpec, name: str, update: dict) -> PuzzleSpec:
-    objects = [o.model_copy(update=update) if o.name == name else o for o in spec.objects]
+def _replace(spec: PuzzleSpec, obj: SceneObject) -> PuzzleSpec:
+    objects = [obj if o.name == obj.name else o for o in spec.objects]
     return spec.model_copy(update={"objects": objects})
 
 
@@ -347,7 +318,7 @@ def build_variation(base: PuzzleSpec, template: dict | Template, name: str,
     spec = base.model_copy(update={"name": name})
     scene = _Scene(spec)
     for obj, (prev, new) in t.boxes.items():
-        spec = _replace(spec, obj, _mapped(scene, obj, prev, new))
+        spec = _replace(spec, _mapped(scene, obj, prev, new))
     scene = _Scene(spec)
     if t.links:
         sources = list(dict.fromkeys(obj1 for obj1, _, _ in t.links))
@@ -360,7 +331,7 @@ def build_variation(base: PuzzleSpec, template: dict | Template, name: str,
                     continue
                 b1, b2 = scene.link_box(obj1), scene.link_box(obj2)
                 shift_x, shift_y = dx - (b2[0] - b1[1]), dy - (b2[2] - b1[3])
-                spec = _replace(spec, obj2, _translated(scene, obj2, shift_x, shift_y))
+                spec = _replace(spec, scene.read_back(obj2).translated(shift_x, shift_y))
                 scene = _Scene(spec)
     try:
         return parse_spec(spec.model_dump(), source=f"{source} (variation {name!r})")
@@ -660,7 +631,7 @@ def random_template(base: PuzzleSpec, rng: np.random.Generator, objects: Sequenc
                               margin)
             if new is None:
                 break
-            moved = obj.model_copy(update=_mapped(scene, name, prev, new))
+            moved = _mapped(scene, name, prev, new)
             trial = base.model_copy(update={"objects": list({**current, name: moved}.values())})
             if not _bad_overlaps(trial, name, allowed_overlaps, overlap_tolerance,
                                  allow_static_overlaps):
