@@ -172,3 +172,91 @@ def test_any_float_position_is_safe(tool, x, y):
     assert r.status in ("illegal", "solved", "unsolved")
     if not (0 < x < 600 and 0 < y < 600):
         assert r.status == "illegal"
+
+
+# ---- physics as data ---------------------------------------------------------------------------
+def _with_placement(physics, **changes):
+    return physics.model_copy(update={"placement": physics.placement.model_copy(update=changes)})
+
+
+def test_vt_physics_is_the_library_default():
+    from puzzles.families.vt.physics import VT_PHYSICS
+
+    puzzle = load_puzzle("Basic")
+    assert puzzle.physics == VT_PHYSICS == puzzle.spec.physics
+    assert (puzzle.max_time, puzzle.clock_step) == (20.0, 0.1)
+    assert VT_PHYSICS.substeps(0.01) == [0.01] * 11  # the reference's remainder substep
+    exact = VT_PHYSICS.model_copy(update={"substep_rule": "exact"})
+    assert exact.substeps(0.01) == [0.01] * 10
+    assert exact.substeps(0.03)[:3] == [0.03] * 3 and math.isclose(sum(exact.substeps(0.03)), 0.1)
+    with pytest.raises(ValueError, match="world.substep"):
+        VT_PHYSICS.substeps(0.0)
+
+
+def test_physics_overrides_and_errors():
+    from puzzles.families.vt.physics import VT_PHYSICS
+
+    spec = load_puzzle("Basic").spec
+    short = Puzzle(spec, max_time=5.0)
+    assert short.max_time == 5.0 and short.clock_step == 0.1
+    assert short.physics.placement == VT_PHYSICS.placement
+    assert 5.0 <= short.run(None).time <= 5.1 + 1e-9  # the accumulated clock may need a step more
+    with pytest.raises(ValueError, match="Puzzle max_time"):
+        Puzzle(spec, max_time=-1.0)
+    bare = spec.model_copy(update={"physics": None})
+    with pytest.raises(ValueError, match="states no physics.*VT_PHYSICS"):
+        Puzzle(bare)
+    action = ("obj1", 90.0, 400.0)
+    a, b = Puzzle(bare, physics=VT_PHYSICS).run(action), Puzzle(spec).run(action)
+    assert a.status == b.status and np.array_equal(a.positions, b.positions)
+    exact = Puzzle(spec, physics=VT_PHYSICS.model_copy(update={"substep_rule": "exact"}))
+    assert not np.array_equal(exact.run(action).positions, b.positions)  # less physics per step
+
+
+def test_placed_name_and_placement_rule_are_data():
+    from puzzles.families.vt.physics import VT_PHYSICS
+
+    spec = load_puzzle("Basic").spec
+    action = ("obj1", 90.0, 400.0)
+    vt = Puzzle(spec).run(action)
+    assert vt.placed == "PLACED" == vt.names[-1]
+    named = Puzzle(spec, physics=_with_placement(VT_PHYSICS, name="TOOL")).run(action)
+    assert named.placed == "TOOL" == named.names[-1]
+    assert np.array_equal(named.positions, vt.positions)
+    assert Puzzle(spec).run(None).placed is None
+    assert Puzzle(spec).run(("obj1", -50.0, 300.0)).placed is None
+    outside = Puzzle(spec, physics=_with_placement(VT_PHYSICS, inside_world=False))
+    assert outside.is_legal(("obj1", -50.0, 300.0)) and outside.legal_mask([("obj1", -50, 300)])[0]
+    assert not outside.is_legal(("obj1", math.nan, 300.0))
+    chaining = load_puzzle("Chaining")  # (100, 400) overlaps only the no-placement zone
+    open_zones = Puzzle(chaining.spec, physics=_with_placement(VT_PHYSICS, sensors_block=False))
+    zone_action = ("obj1", 100.0, 400.0)
+    assert not chaining.is_legal(zone_action) and not chaining.legal_mask([zone_action])[0]
+    assert open_zones.is_legal(zone_action) and open_zones.legal_mask([zone_action])[0]
+
+
+def test_status_enum_reads_as_the_words():
+    import json
+
+    import puzzles
+    from puzzles.rollout import Rollout, Status
+
+    r = load_puzzle("Basic").run(("obj1", 90.0, 400.0))
+    assert isinstance(r.status, Status) and r.status in ("solved", "unsolved")
+    assert puzzles.ILLEGAL is Status.ILLEGAL and Status.SOLVED == "solved"
+    assert json.dumps({"s": Status.UNSOLVED}) == '{"s": "unsolved"}'
+    assert f"{Status.ILLEGAL}" == str(Status.ILLEGAL) == "illegal"
+    assert Rollout(None, "solved").status is Status.SOLVED and Rollout(None, "solved").solved
+    with pytest.raises(ValueError, match="won"):
+        Rollout(None, "won")
+
+
+def test_goals_do_not_import_the_world():
+    import ast
+    from pathlib import Path
+
+    import puzzles.goals
+
+    tree = ast.parse(Path(puzzles.goals.__file__).read_text())
+    imported = {n.module for n in ast.walk(tree) if isinstance(n, ast.ImportFrom)}
+    assert "puzzles.world" not in imported

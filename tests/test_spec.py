@@ -99,3 +99,55 @@ def test_polygon_validation_is_total(vertices):
         parse_spec(d)
     except PuzzleFormatError as err:
         assert "objects.4" in str(err)
+
+
+def test_world_has_no_default_and_says_so():
+    d = basic_dict()
+    del d["world"]["width"]
+    with pytest.raises(PuzzleFormatError, match=r"world\.width: Field required.*load_vt_level"):
+        parse_spec(d, source="nowidth.json")
+    d = basic_dict()
+    del d["physics"]["max_time"]
+    with pytest.raises(PuzzleFormatError, match=r"physics\.max_time: Field required"):
+        parse_spec(d)
+    d = basic_dict()
+    del d["physics"]
+    assert parse_spec(d).physics is None
+
+
+def test_world_contains():
+    import numpy as np
+
+    w = load_puzzle_spec("Basic").world
+    assert w.contains(1.0, 599.0) and not w.contains(0.0, 300.0) and not w.contains(300, 600)
+    assert not w.contains(math.nan, 300.0) and not w.contains(300.0, math.inf)
+    mask = w.contains(np.array([-1.0, 10.0, 700.0]), np.array([10.0, 10.0, 10.0]))
+    assert mask.tolist() == [False, True, False]
+
+
+def test_shape_centroids_are_the_engine_body_positions():
+    from puzzles.world import Simulation
+
+    for name in ORIGINAL_LEVELS:
+        spec = load_puzzle_spec(name)
+        sim = Simulation(spec)
+        for o in spec.objects:
+            e = sim.entities[o.name]
+            if e.dynamic:
+                assert o.centroid() == tuple(e.body.position), (name, o.name)
+
+
+def test_shape_bounds_and_maps():
+    spec = load_puzzle_spec("Catapult")
+    for o in spec.objects:
+        x0, x1, y0, y1 = o.bounds()
+        moved = o.translated(10.0, -5.0)
+        assert moved.bounds() == pytest.approx((x0 + 10, x1 + 10, y0 - 5, y1 - 5))
+        assert type(moved) is type(o) and moved.name == o.name
+        cx, cy = o.centroid()
+        assert moved.centroid() == pytest.approx((cx + 10, cy - 5))
+        mirrored = o.mapped(lambda x, y: (-x, y))
+        assert mirrored.bounds() == pytest.approx((-x1, -x0, y0, y1))
+    ball = spec.object("Ball")
+    assert ball.bounds() == (ball.center[0] - ball.radius, ball.center[0] + ball.radius,
+                             ball.center[1] - ball.radius, ball.center[1] + ball.radius)

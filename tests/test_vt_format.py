@@ -63,3 +63,15 @@ def test_bad_level_files(tmp_path, mutate, message):
     with pytest.raises(PuzzleFormatError) as err:
         load_vt_level(path)
     assert "level.json" in str(err.value) and message in str(err.value)
+
+
+def test_vt_levels_get_vt_physics_and_other_physics_is_not_written():
+    from puzzles.families.vt.format import from_vt_dict, to_vt_dict
+    from puzzles.families.vt.library import load_puzzle_spec
+    from puzzles.families.vt.physics import VT_PHYSICS
+
+    spec = load_puzzle_spec("Basic")
+    assert from_vt_dict(to_vt_dict(spec), "Basic").physics == VT_PHYSICS
+    other = spec.model_copy(update={"physics": VT_PHYSICS.model_copy(update={"max_time": 5.0})})
+    with pytest.raises(ValueError, match="stores no physics"):
+        to_vt_dict(other)
