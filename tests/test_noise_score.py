@@ -14,7 +14,6 @@ from puzzles import geometry
 from puzzles.families.vt.library import load_puzzle, load_puzzle_spec
 from puzzles.noise import (
     REDRAW,
-    WALL_NAMES,
     MentalSimulator,
     NoiseParams,
     collision_noise,
@@ -199,6 +198,9 @@ def test_illegal_in_the_noisy_scene_is_an_illegal_rollout(basic):
 
 
 # ---- scene noise ---------------------------------------------------------------------------
+WALL_NAMES = frozenset({"_LeftWall", "_BottomWall", "_RightWall", "_TopWall"})
+
+
 def _moved(spec_a, spec_b) -> set[str]:
     return {a.name for a, b in zip(spec_a.objects, spec_b.objects, strict=True) if a != b}
 
@@ -206,6 +208,7 @@ def _moved(spec_a, spec_b) -> set[str]:
 def test_static_groups_move_together():
     spec = load_puzzle_spec("Towers_A")
     contacts = scene_contacts(spec)
+    assert contacts.walls == WALL_NAMES  # found from the geometry alone
     groups = static_groups(contacts)
     table = next(g for g in groups if "Table" in g)
     assert set(contacts.dynamic) <= set(table)  # every block rests on the table, directly or not

@@ -12,7 +12,7 @@ code is our own. One noisy sample of a scene has two parts:
     they stay non-negative). Objects that use the world's material defaults get explicit noisy
     values; the defaults themselves (and so the placed tool's material) are left exact: the
     agent knows its own tool;
-  - **static position noise**: the walls (:data:`WALL_NAMES`) never move. The other solid
+  - **static position noise**: the walls (:func:`border_walls`) never move. The other solid
     objects are grouped by contact in the true scene (connected components of the contact
     graph, walls left out). Every group that holds at least one static object is shifted as a
     whole by one offset drawn from an isotropic normal (sd ``position_static``), its dynamic
@@ -69,9 +69,6 @@ from puzzles.puzzle import Puzzle
 from puzzles.rollout import Rollout, SettleRule
 from puzzles.spec import PuzzleSpec, SceneObject, parse_spec
 from puzzles.world import COLTYPE_PLACED, COLTYPE_SOLID, Simulation
-
-WALL_NAMES = frozenset({"_LeftWall", "_BottomWall", "_RightWall", "_TopWall"})
-"""The world's border walls: never moved, never grouped."""
 
 MAX_ATTEMPTS = 50
 """Default number of draws of moving-object noise per object before it is left in place."""
@@ -170,15 +167,32 @@ class SceneContacts:
         solids: names of the solid (non-goal) objects, in puzzle order.
         dynamic: names of the dynamic objects (those with a body in the engine), in order.
         pairs: the touching pairs, each a frozenset of two names.
+        walls: the world's border walls (:func:`border_walls`): never moved, never grouped.
     """
 
     solids: tuple[str, ...]
     dynamic: tuple[str, ...]
     pairs: frozenset[frozenset[str]]
+    walls: frozenset[str] = frozenset()
 
     def of(self, name: str) -> frozenset[str]:
         """The objects touching ``name``."""
         return frozenset(n for p in self.pairs if name in p for n in p if n != name)
+
+
+def border_walls(spec: PuzzleSpec) -> frozenset[str]:
+    r"""The world's border walls: static solids that span the whole world along one axis and
+    reach its edge along the other (a level's floor, ceiling and side walls)."""
+    w, h = spec.world.width, spec.world.height
+    walls = set()
+    for o in spec.objects:
+        if o.kind == "goal" or o.dynamic:
+            continue
+        x0, x1, y0, y1 = o.bounds()
+        spans_x, spans_y = x0 <= 0 and x1 >= w, y0 <= 0 and y1 >= h
+        if (spans_x and (y0 <= 0 or y1 >= h)) or (spans_y and (x0 <= 0 or x1 >= w)):
+            walls.add(o.name)
+    return frozenset(walls)
 
 
 def _solid_names(spec: PuzzleSpec) -> list[str]:
@@ -209,7 +223,7 @@ def scene_contacts(spec: PuzzleSpec, physics: Physics | None = None) -> SceneCon
     everything = frozenset(solids)
     pairs = {frozenset((a, b)) for a in solids for b in sim.touching(a) & everything}
     dynamic = tuple(e.name for e in sim.dynamic_entities())
-    return SceneContacts(tuple(solids), dynamic, frozenset(pairs))
+    return SceneContacts(tuple(solids), dynamic, frozenset(pairs), border_walls(spec))
 
 
 def static_groups(contacts: SceneContacts) -> list[list[str]]:
@@ -219,7 +233,7 @@ def static_groups(contacts: SceneContacts) -> list[list[str]]:
     only components holding at least one static object are returned (members in puzzle order,
     groups in the order of their first member).
     """
-    names = [n for n in contacts.solids if n not in WALL_NAMES]
+    names = [n for n in contacts.solids if n not in contacts.walls]
     parent = {n: n for n in names}
 
     def root(n: str) -> str:
@@ -468,8 +482,8 @@ class MentalSimulator:
             of the real one: doing nothing does not solve the puzzle. A sample whose noisy
             no-action rollout solves is redrawn (entropy ``(..., REDRAW, r)``, ``r = 1, 2,
             ...``), up to ``max_redraws`` times; a sample that already agrees is unchanged.
-            Without it, SSUP's noise alone solves about half of Unsupport's and Unbox's noisy
-            scenes, and every action, one that touches nothing included, "solves" them.
+            Without it, SSUP's noise alone solves about half the noisy scenes of some Virtual
+            Tools levels, and every action, one that touches nothing included, "solves" them.
         max_redraws: Redraws per sample before the first draw is kept as it is.
         settle: End a rollout's physics once its bodies are still (see
             :class:`~puzzles.rollout.SettleRule`); ``None`` (the default) runs every rollout to

@@ -25,10 +25,6 @@ from puzzles.world import Simulation, ToolProbe, resolve_physics
 __all__ = ["Puzzle"]
 
 
-def _anywhere(x: float, y: float) -> bool:
-    return True
-
-
 class Puzzle:
     r"""A puzzle you can act on.
 
@@ -139,11 +135,15 @@ class Puzzle:
         distance.
         """
         space = self.action_space
-        inside = self.spec.world.contains if self.physics.placement.inside_world else _anywhere
+        # World.contains inlined as chained comparisons: this loop screens every candidate
+        # set, and a call per action would cost more than the comparisons themselves.
+        lo, w, h = ((0.0, self.width, self.height) if self.physics.placement.inside_world
+                    else (-math.inf, math.inf, math.inf))
+        isfinite = math.isfinite
         out = []
         for action in actions:
             p = space.placement(space.check(action))
-            out.append(math.isfinite(p.x) and math.isfinite(p.y) and inside(p.x, p.y)
+            out.append(isfinite(p.x) and isfinite(p.y) and lo < p.x < w and lo < p.y < h
                        and not self._probe(p.parts).overlaps(p.x, p.y))
         return np.array(out, dtype=bool)
 

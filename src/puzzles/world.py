@@ -380,7 +380,7 @@ class Simulation:
 
         A Chipmunk shape query, i.e. only shapes whose boxes meet are tested: ``shapes_collide``
         on its own also reports distance-0 contacts between distant polygons whose edges lie on
-        one line (e.g. Towers_A's ``BallGoalBlockHigh`` and ``RegBlockLL``, 30 px apart).
+        one line (e.g. two blocks 30 px apart whose top edges are level).
         """
         found = set()
         for shape in self.entities[name].shapes:
