@@ -4,17 +4,19 @@ r"""The Virtual Tools family (Allen, Smith & Tenenbaum 2020): 20 original levels
 The folder holds what is particular to Virtual Tools: its level-file format
 (:mod:`~puzzles.families.vt.format`), the stored levels (:mod:`~puzzles.families.vt.library`),
 the variation templates and generator (:mod:`~puzzles.families.vt.variations`), tool placement
-with snapping (:mod:`~puzzles.families.vt.actions`, :mod:`~puzzles.families.vt.placement`) and
-SSUP's object prior (:mod:`~puzzles.families.vt.priors`).
+with snapping (:mod:`~puzzles.families.vt.actions`, :mod:`~puzzles.families.vt.placement`),
+SSUP's object prior (:mod:`~puzzles.families.vt.priors`) and the game's physics
+(:mod:`~puzzles.families.vt.physics`).
 """
 
 from __future__ import annotations
 
 from puzzles.families.base import Family, UnknownPuzzleError
 from puzzles.families.vt import library
+from puzzles.families.vt.physics import VT_PHYSICS
 from puzzles.puzzle import Puzzle
 
-__all__ = ["FAMILY", "VTFamily"]
+__all__ = ["FAMILY", "VT_PHYSICS", "VTFamily"]
 
 
 class VTFamily(Family):
@@ -25,6 +27,7 @@ class VTFamily(Family):
     description = "Virtual Tools: place one of three tools to get a ball into a goal"
     max_attempts = 10
     splits = ("test", "train")
+    physics = VT_PHYSICS
 
     def puzzle_names(self, split: str | None = None) -> list[str]:
         split = self._check_split(split)

@@ -10,6 +10,7 @@ import os
 from functools import lru_cache
 from pathlib import Path
 
+from puzzles.families.vt.physics import VT_PHYSICS
 from puzzles.puzzle import Puzzle
 from puzzles.spec import PuzzleSpec, load_spec
 
@@ -68,11 +69,19 @@ def load_puzzle_spec(name: str) -> PuzzleSpec:
 
 
 def load_puzzle(name: str, **kwargs) -> Puzzle:
-    """A :class:`~puzzles.puzzle.Puzzle` from the library, by name, with Virtual Tools'
-    action space (tools snap onto surfaces)."""
+    r"""A :class:`~puzzles.puzzle.Puzzle` from the library, by name, with Virtual Tools'
+    action space (tools snap onto surfaces) and physics (the file's ``physics`` section, which
+    the library's files state; :data:`~puzzles.families.vt.physics.VT_PHYSICS` otherwise).
+
+    Args:
+        name: the puzzle's name.
+        **kwargs: passed to :class:`~puzzles.puzzle.Puzzle` (e.g. ``max_time``, ``physics``).
+    """
     from puzzles.families.vt.actions import VTActionSpace
 
-    return Puzzle(load_puzzle_spec(name), **{"action_space": VTActionSpace, **kwargs})
+    spec = load_puzzle_spec(name)
+    defaults = {"action_space": VTActionSpace, "physics": spec.physics or VT_PHYSICS}
+    return Puzzle(spec, **{**defaults, **kwargs})
 
 
 def reference_dir() -> Path | None:
