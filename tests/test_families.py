@@ -56,6 +56,7 @@ def test_the_tiny_family_is_solvable_but_not_trivially():
     puzzle = RAMP.load_puzzle("Ramp")
     solved = [x for x in range(10, 290, 2) if puzzle.run(Drop(float(x))).solved]
     assert not puzzle.baseline.solved and 3 <= len(solved) <= 20
+    assert puzzle.run(Drop(float(solved[0]))).placed == "dropped"  # the family's own physics
 
 
 @pytest.mark.parametrize("agent", [

@@ -18,11 +18,15 @@ import numpy as np
 
 from puzzles.actions import ActionError, ActionSpace, Placement
 from puzzles.families import Family, UnknownPuzzleError
+from puzzles.physics import Physics, PlacementRule
 from puzzles.puzzle import Puzzle
 from puzzles.spec import PuzzleSpec, parse_spec
 
 WIDTH, HEIGHT, DROP_Y, RADIUS = 300.0, 200.0, 180.0, 8.0
 LEDGES = {"Ramp": 100.0, "Ramp_low": 80.0, "Ramp_high": 120.0}  # ledge top heights
+RAMP_PHYSICS = Physics(clock_step=0.1, max_time=8.0, substep_rule="exact", sleep_threshold=2.0,
+                       placement=PlacementRule(check_step=1e-6, name="dropped"))
+"""Not Virtual Tools' rules: exact substeps, an 8 s limit, the placed body named "dropped"."""
 
 
 @dataclass(frozen=True)
@@ -110,6 +114,7 @@ class RampFamily(Family):
     description = "Drop a ball to knock another down a ramp"
     max_attempts = 5
     splits = ("test", "train")
+    physics = RAMP_PHYSICS
 
     def puzzle_names(self, split: str | None = None) -> list[str]:
         split = self._check_split(split)
@@ -118,7 +123,8 @@ class RampFamily(Family):
     def load_puzzle(self, name: str) -> Puzzle:
         if name not in LEDGES:
             raise UnknownPuzzleError(f"no ramp puzzle named {name!r}; puzzles are {list(LEDGES)}")
-        return Puzzle(ramp_spec(name, LEDGES[name]), max_time=8.0, action_space=DropSpace)
+        return Puzzle(ramp_spec(name, LEDGES[name]), action_space=DropSpace,
+                      physics=self.physics)
 
 
 FAMILY = RampFamily()

@@ -31,7 +31,7 @@ _EXPORTS = {
     **dict.fromkeys(("EffectModel", "FunctionEffects", "LookupEffects", "RolloutEffects",
                      "check_effects_shape", "freeze_module"), "protocol"),
     **dict.fromkeys(("EFFECT_MODELS", "make_effect_model"), "registry"),
-    **dict.fromkeys(("STATES", "TOOL", "EffectParams", "SimulatorEffects",
+    **dict.fromkeys(("STATES", "EffectParams", "SimulatorEffects",
                      "effects_from_rollout", "event_step", "placed_index", "scaled_effects"),
                     "simulator"),
 }

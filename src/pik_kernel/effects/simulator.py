@@ -33,9 +33,8 @@ upper bound of what a learned effect network could predict. It simulates every r
 :meth:`SimulatorEffects.effects_of_rollout` reads the effects off a real rollout, for an
 executed action (:meth:`~pik_kernel.effects.cache.CachedEffects.override`).
 
-Caveat: the placed tool is found in a rollout by its name, :data:`TOOL` (the engine's
-:data:`puzzles.world.TOOL_NAME`), in :func:`placed_index` only: that is the one place to change
-when a family names its placed body otherwise.
+The placed body is found in a rollout by the name its physics gives it
+(:attr:`~puzzles.rollout.Rollout.placed`), in :func:`placed_index` only.
 """
 
 from __future__ import annotations
@@ -50,13 +49,10 @@ from torch import Tensor
 
 from pik_kernel.action_space import ActionSpace, VTActionSpace
 from puzzles import Action, Puzzle, Rollout
-from puzzles.world import TOOL_NAME
 
-__all__ = ["STATES", "TOOL", "EffectParams", "SimulatorEffects", "effects_from_rollout",
+__all__ = ["STATES", "EffectParams", "SimulatorEffects", "effects_from_rollout",
            "event_step", "placed_index", "scaled_effects"]
 
-TOOL = TOOL_NAME
-"""Name of the placed tool in a rollout (read by :func:`placed_index` only)."""
 
 STATES: dict[str, int] = {"velocity": 2, "velocity+spin": 3}
 """The effect definitions by :attr:`EffectParams.state`, and their effect dimension ``s``."""
@@ -128,11 +124,12 @@ def _centres(rollout: Rollout, use_box_centres: bool) -> np.ndarray:
 
 
 def placed_index(rollout: Rollout) -> int | None:
-    r"""Index of the placed tool among ``rollout.names``; ``None`` if no tool was placed.
+    r"""Index of the placed body among ``rollout.names``; ``None`` if nothing was placed.
 
-    The one place that knows how the placed body is named (:data:`TOOL`).
+    The one place that asks how the placed body is named (:attr:`Rollout.placed`).
     """
-    return rollout.index(TOOL) if TOOL in rollout.names else None
+    placed = rollout.placed
+    return rollout.index(placed) if placed is not None and placed in rollout.names else None
 
 
 def _step_seconds(rollout: Rollout) -> float:

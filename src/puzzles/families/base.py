@@ -12,6 +12,7 @@ from __future__ import annotations
 from abc import ABC, abstractmethod
 from typing import Any
 
+from puzzles.physics import Physics
 from puzzles.puzzle import Puzzle
 
 __all__ = ["Family", "UnknownPuzzleError"]
@@ -32,12 +33,14 @@ class Family(ABC):
         description: one line for listings.
         max_attempts: real attempts an agent gets per puzzle (the AUCCESS ``K``).
         splits: the split names, the evaluation one first (VT: ``("test", "train")``).
+        physics: the run rules of the family's puzzles (:class:`~puzzles.physics.Physics`).
     """
 
     name: str
     description: str
     max_attempts: int
     splits: tuple[str, ...]
+    physics: Physics
 
     def __repr__(self) -> str:
         return f"<family {self.name!r}: {self.description}>"

@@ -10,6 +10,7 @@ import os
 from functools import lru_cache
 from pathlib import Path
 
+from puzzles.families.vt.physics import VT_PHYSICS
 from puzzles.puzzle import Puzzle
 from puzzles.spec import PuzzleSpec, load_spec
 
@@ -68,8 +69,16 @@ def load_puzzle_spec(name: str) -> PuzzleSpec:
 
 
 def load_puzzle(name: str, **kwargs) -> Puzzle:
-    """A :class:`~puzzles.puzzle.Puzzle` from the library, by name."""
-    return Puzzle(load_puzzle_spec(name), **kwargs)
+    r"""A :class:`~puzzles.puzzle.Puzzle` from the library, by name, with Virtual Tools'
+    physics (the file's ``physics`` section, which the library's files state;
+    :data:`~puzzles.families.vt.physics.VT_PHYSICS` otherwise).
+
+    Args:
+        name: the puzzle's name.
+        **kwargs: passed to :class:`~puzzles.puzzle.Puzzle` (e.g. ``max_time``, ``physics``).
+    """
+    spec = load_puzzle_spec(name)
+    return Puzzle(spec, **{"physics": spec.physics or VT_PHYSICS, **kwargs})
 
 
 def reference_dir() -> Path | None:

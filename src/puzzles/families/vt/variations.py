@@ -41,7 +41,7 @@ random sample solves it.
 from __future__ import annotations
 
 import math
-from collections.abc import Iterable, Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Literal
@@ -55,6 +55,7 @@ from puzzles.puzzle import Puzzle
 from puzzles.spec import (
     PuzzleFormatError,
     PuzzleSpec,
+    SceneObject,
     parse_spec,
     read_json,
     save_spec,
@@ -215,26 +216,6 @@ def _reversed_stored(shape, offset: Point | None = None) -> list[Point]:
     return [(v.x, v.y) for v in reversed(verts)]
 
 
-def _compound_world_parts(polygons: Sequence[Sequence[Point]]) -> list[list[Point]]:
-    """A dynamic compound's polygons in world coordinates, in file order.
-
-    Mirrors the construction in :mod:`puzzles.world` (each part recentred on its centroid, then
-    offset to the body's centre of mass), so the floats are the ones the reference reads back.
-    """
-    polys = [[(float(x), float(y)) for x, y in p] for p in polygons]
-    cents = [geometry.centroid(v) for v in polys]
-    locals_ = [[(x - c[0], y - c[1]) for x, y in v] for v, c in zip(polys, cents, strict=True)]
-    areas = [geometry.signed_area(v) for v in locals_]
-    total = sum(areas)
-    gx = sum(c[0] * a for c, a in zip(cents, areas, strict=True)) / total
-    gy = sum(c[1] * a for c, a in zip(cents, areas, strict=True)) / total
-    parts = []
-    for c, verts in zip(cents, locals_, strict=True):
-        ox, oy = c[0] - gx, c[1] - gy
-        parts.append([((x + ox) + gx, (y + oy) + gy) for x, y in verts])
-    return parts
-
-
 def _container_relative(points: Sequence[Point]) -> list[Point]:
     cx, cy = geometry.centroid(points)
     return [(float(x) - cx, float(y) - cy) for x, y in points]
@@ -247,96 +228,66 @@ class _Scene:
         self.spec = spec
         self.sim = Simulation(spec)
 
-    def points(self, name: str) -> Any:
-        """Absolute geometry as read back: vertices, points, polygons or (centre, radius)."""
+    def read_back(self, name: str) -> SceneObject:
+        r"""The object with its geometry as the reference reads it back from the built world:
+        a polygon's or goal's stored vertices reversed, a dynamic compound's parts in world
+        coordinates, anything else the file's coordinates as floats."""
         o = self.spec.object(name)
         e = self.sim.entities[name]
         if o.kind == "goal":
-            return _reversed_stored(e.sensor)
+            return o.model_copy(update={"vertices": _reversed_stored(e.sensor)})
         if o.kind == "poly":
-            return _reversed_stored(e.shapes[0], None if e.body is None else e.body.position)
-        if o.kind == "compound":
-            if e.body is None:
-                return [[(float(x), float(y)) for x, y in p] for p in o.polygons]
-            return _compound_world_parts(o.polygons)
-        if o.kind == "container":
-            return [(float(x), float(y)) for x, y in o.points]
-        if o.kind == "ball":
-            return (tuple(map(float, o.center)), float(o.radius))
-        return [tuple(map(float, o.a)), tuple(map(float, o.b))]  # segment
+            pos = None if e.body is None else e.body.position
+            return o.model_copy(update={"vertices": _reversed_stored(e.shapes[0], pos)})
+        if o.kind == "compound" and e.body is not None:
+            return o.model_copy(update={"polygons": o.world_parts()})
+        return o.mapped(lambda x, y: (float(x), float(y)))
 
     def link_box(self, name: str) -> tuple[int, int, int, int]:
         """The reference's ``get_area_around_object(margin=0)``: int-truncated box."""
-        o = self.spec.object(name)
-        e = self.sim.entities[name]
-        if o.kind == "ball":
-            (x, y), r = self.points(name)
-            box = (x - r, x + r, y - r, y + r)
-        elif o.kind == "container":
+        o = self.read_back(name)
+        if o.kind == "container":  # the walls' stored vertices, thickness included
+            e = self.sim.entities[name]
             pos = None if e.body is None else e.body.position
-            pts = [p for s in e.shapes for p in _reversed_stored(s, pos)]
-            box = geometry.bounds(pts)
-        elif o.kind == "compound":
-            box = geometry.bounds([p for part in self.points(name) for p in part])
+            box = geometry.bounds([p for s in e.shapes for p in _reversed_stored(s, pos)])
         elif o.kind == "segment":
             r = o.width / 2
-            x0, x1, y0, y1 = geometry.bounds(self.points(name))
+            x0, x1, y0, y1 = o.bounds()
             box = (x0 - r, x1 + r, y0 - r, y1 + r)
         else:
-            box = geometry.bounds(self.points(name))
+            box = o.bounds()
         return tuple(int(v) for v in box)
 
 
-def _map_points(points: Iterable[Point], prev: Box, new: Box) -> list[Point]:
+def _box_map(prev: Box, new: Box) -> Callable[[float, float], Point]:
+    """The map of box ``prev`` onto box ``new`` (independent x and y scales)."""
     ox0, ox1, oy0, oy1 = prev
     nx0, nx1, ny0, ny1 = new
     ow, oh, nw, nh = ox1 - ox0, oy1 - oy0, nx1 - nx0, ny1 - ny0
-    return [((x - ox0) / ow * nw + nx0, (y - oy0) / oh * nh + ny0) for x, y in points]
+    return lambda x, y: ((x - ox0) / ow * nw + nx0, (y - oy0) / oh * nh + ny0)
 
 
 def _box_distance(a: Box, b: Sequence[float]) -> float:
     return max(abs(u - v) for u, v in zip(a, b, strict=True))
 
 
-def _mapped(scene: _Scene, name: str, prev: Box, new: Box) -> dict:
-    o = scene.spec.object(name)
+def _mapped(scene: _Scene, name: str, prev: Box, new: Box) -> SceneObject:
+    """The object mapped from box ``prev`` onto box ``new`` (step 1 of the module docstring)."""
+    o = scene.read_back(name)
     if o.kind == "ball":
         nx0, nx1, ny0, ny1 = new
-        return {"center": ((nx0 + nx1) / 2, (ny0 + ny1) / 2), "radius": (nx1 - nx0) / 2}
-    if o.kind == "compound":
-        return {"polygons": [_map_points(p, prev, new) for p in scene.points(name)]}
-    if o.kind == "container":
-        pts = scene.points(name)
-        if o.dynamic:  # the reference's templates give dynamic containers' boxes in this frame
-            rel = _container_relative(pts)
-            if _box_distance(prev, geometry.bounds(rel)) < _box_distance(prev,
-                                                                       geometry.bounds(pts)):
-                pts = rel
-        return {"points": _map_points(pts, prev, new)}
-    if o.kind == "segment":
-        a, b = _map_points(scene.points(name), prev, new)
-        return {"a": a, "b": b}
-    return {"vertices": _map_points(scene.points(name), prev, new)}  # poly, goal
+        return o.model_copy(update={"center": ((nx0 + nx1) / 2, (ny0 + ny1) / 2),
+                                    "radius": (nx1 - nx0) / 2})
+    if o.kind == "container" and o.dynamic:
+        # the reference's templates give dynamic containers' boxes in this frame
+        rel = _container_relative(o.points)
+        if _box_distance(prev, geometry.bounds(rel)) < _box_distance(prev, o.bounds()):
+            o = o.model_copy(update={"points": rel})
+    return o.mapped(_box_map(prev, new))
 
 
-def _translated(scene: _Scene, name: str, dx: float, dy: float) -> dict:
-    o = scene.spec.object(name)
-    pts = scene.points(name)
-    if o.kind == "ball":
-        (x, y), _ = pts
-        return {"center": (x + dx, y + dy)}
-    if o.kind == "compound":
-        return {"polygons": [geometry.translate(p, dx, dy) for p in pts]}
-    if o.kind == "container":
-        return {"points": geometry.translate(pts, dx, dy)}
-    if o.kind == "segment":
-        a, b = geometry.translate(pts, dx, dy)
-        return {"a": a, "b": b}
-    return {"vertices": geometry.translate(pts, dx, dy)}
-
-
-def _replace(spec: PuzzleSpec, name: str, update: dict) -> PuzzleSpec:
-    objects = [o.model_copy(update=update) if o.name == name else o for o in spec.objects]
+def _replace(spec: PuzzleSpec, obj: SceneObject) -> PuzzleSpec:
+    objects = [obj if o.name == obj.name else o for o in spec.objects]
     return spec.model_copy(update={"objects": objects})
 
 
@@ -367,7 +318,7 @@ def build_variation(base: PuzzleSpec, template: dict | Template, name: str,
     spec = base.model_copy(update={"name": name})
     scene = _Scene(spec)
     for obj, (prev, new) in t.boxes.items():
-        spec = _replace(spec, obj, _mapped(scene, obj, prev, new))
+        spec = _replace(spec, _mapped(scene, obj, prev, new))
     scene = _Scene(spec)
     if t.links:
         sources = list(dict.fromkeys(obj1 for obj1, _, _ in t.links))
@@ -380,7 +331,7 @@ def build_variation(base: PuzzleSpec, template: dict | Template, name: str,
                     continue
                 b1, b2 = scene.link_box(obj1), scene.link_box(obj2)
                 shift_x, shift_y = dx - (b2[0] - b1[1]), dy - (b2[2] - b1[3])
-                spec = _replace(spec, obj2, _translated(scene, obj2, shift_x, shift_y))
+                spec = _replace(spec, scene.read_back(obj2).translated(shift_x, shift_y))
                 scene = _Scene(spec)
     try:
         return parse_spec(spec.model_dump(), source=f"{source} (variation {name!r})")
@@ -456,19 +407,6 @@ def build_reference_variations(ref: Path, out_dir: Path) -> list[str]:
 def is_wall(obj: Any) -> bool:
     """Whether an object is one of a level's border walls (Virtual Tools names them ``_...``)."""
     return obj.name.startswith("_")
-
-
-def _object_box(obj: Any) -> Box:
-    if obj.kind == "ball":
-        (x, y), r = obj.center, obj.radius
-        return (x - r, x + r, y - r, y + r)
-    if obj.kind == "compound":
-        return geometry.bounds([p for poly in obj.polygons for p in poly])
-    if obj.kind == "container":
-        return geometry.bounds(obj.points)
-    if obj.kind == "segment":
-        return geometry.bounds([obj.a, obj.b])
-    return geometry.bounds(obj.vertices)
 
 
 def _overlapping(sim: Simulation, tolerance: float, only: str | None = None
@@ -626,7 +564,7 @@ def _place_axis(lo: float, hi: float, size: float, shift: float, limit: float, m
 def _random_box(obj: Any, rng: np.random.Generator, world: tuple[float, float],
                 position_jitter: float, scale_jitter: float, anchor_edges: bool,
                 margin: float) -> Box | None:
-    x0, x1, y0, y1 = _object_box(obj)
+    x0, x1, y0, y1 = obj.bounds()
     if x1 - x0 <= 0 or y1 - y0 <= 0:  # a straight horizontal or vertical segment
         return None
     sx, sy = (1 + rng.uniform(-scale_jitter, scale_jitter, size=2)).tolist()
@@ -687,13 +625,13 @@ def random_template(base: PuzzleSpec, rng: np.random.Generator, objects: Sequenc
     for k in rng.permutation(len(objects)).tolist():
         name = objects[k]
         obj = base.object(name)
-        prev = _object_box(obj)
+        prev = obj.bounds()
         for _ in range(tries_per_object):
             new = _random_box(obj, rng, world, position_jitter, scale_jitter, anchor_edges,
                               margin)
             if new is None:
                 break
-            moved = obj.model_copy(update=_mapped(scene, name, prev, new))
+            moved = _mapped(scene, name, prev, new)
             trial = base.model_copy(update={"objects": list({**current, name: moved}.values())})
             if not _bad_overlaps(trial, name, allowed_overlaps, overlap_tolerance,
                                  allow_static_overlaps):
