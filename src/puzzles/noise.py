@@ -56,7 +56,7 @@ from __future__ import annotations
 
 import math
 from collections import OrderedDict
-from collections.abc import Callable, Sequence
+from collections.abc import Callable
 from dataclasses import dataclass, fields
 from typing import Any
 
@@ -621,9 +621,3 @@ class MentalSimulator:
             raise ValueError(f"n must be a positive integer, got {n!r}")
         rollouts = self.run_many(action, n, seed, record=False)
         return float(np.mean([r.solved for r in rollouts]))
-
-    def success_rates(self, actions: Sequence[Any], n: int,
-                      seed: int | None = None) -> np.ndarray:
-        """:meth:`success_rate` of several actions on the same ``n`` noisy scenes."""
-        s = self._fresh_seed() if seed is None else _check_seed(seed)
-        return np.array([self.success_rate(a, n, s) for a in actions])
