@@ -116,9 +116,8 @@ class RampFamily(Family):
     splits = ("test", "train")
     physics = RAMP_PHYSICS
 
-    def puzzle_names(self, split: str | None = None) -> list[str]:
-        split = self._check_split(split)
-        return ["Ramp"] if split == "test" else ["Ramp_low", "Ramp_high"]
+    def split_names(self, split: str) -> list[str]:
+        return {"test": ["Ramp"], "train": ["Ramp_low", "Ramp_high"]}[split]
 
     def load_puzzle(self, name: str) -> Puzzle:
         if name not in LEDGES:

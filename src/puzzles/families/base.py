@@ -50,10 +50,18 @@ class Family(ABC):
         r"""The split agents are evaluated on."""
         return self.splits[0]
 
-    @abstractmethod
     def puzzle_names(self, split: str | None = None) -> list[str]:
         r"""Names of the puzzles of ``split`` (default: :attr:`test_split`), in the family's
         order. Raises ``ValueError`` naming the splits for an unknown one."""
+        split = self.test_split if split is None else split
+        if split not in self.splits:
+            raise ValueError(f"family {self.name!r} has no split {split!r}; "
+                             f"splits are {list(self.splits)}")
+        return list(self.split_names(split))
+
+    @abstractmethod
+    def split_names(self, split: str) -> list[str]:
+        r"""Names of the puzzles of ``split`` (one of :attr:`splits`), in the family's order."""
 
     @abstractmethod
     def load_puzzle(self, name: str) -> Puzzle:
@@ -67,13 +75,6 @@ class Family(ABC):
         except UnknownPuzzleError:
             return False
         return True
-
-    def _check_split(self, split: str | None) -> str:
-        split = self.test_split if split is None else split
-        if split not in self.splits:
-            raise ValueError(f"family {self.name!r} has no split {split!r}; "
-                             f"splits are {list(self.splits)}")
-        return split
 
     def describe(self) -> dict[str, Any]:
         r"""Plain data for listings: name, description, attempt cap, puzzles per split."""

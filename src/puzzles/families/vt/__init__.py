@@ -29,8 +29,7 @@ class VTFamily(Family):
     splits = ("test", "train")
     physics = VT_PHYSICS
 
-    def puzzle_names(self, split: str | None = None) -> list[str]:
-        split = self._check_split(split)
+    def split_names(self, split: str) -> list[str]:
         return library.list_puzzles("original" if split == "test" else "variations")
 
     def load_puzzle(self, name: str) -> Puzzle:
