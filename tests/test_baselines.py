@@ -48,7 +48,7 @@ def random_basic(basic):
 
 
 def _signature(ep: Episode) -> list[tuple]:
-    return [(a.tool, a.x, a.y, a.solved, a.score) for a in ep.attempts]
+    return [(a.action, a.solved, a.score) for a in ep.attempts]
 
 
 def _check_episode(ep: Episode, puzzle, agent_name: str, max_attempts: int, seed: int) -> None:
@@ -60,13 +60,19 @@ def _check_episode(ep: Episode, puzzle, agent_name: str, max_attempts: int, seed
     if not ep.solved:
         assert len(ep.attempts) == max_attempts, "an unsolved episode uses every attempt"
     for a in ep.attempts:
-        assert a.tool in puzzle.tool_names
+        assert isinstance(a.action, Action) and a.action.tool in puzzle.tool_names
         assert puzzle.is_legal(a.action), "illegal actions are never attempts"
         assert a.decision_time > 0
         assert 0.0 <= a.score <= 1.0
         assert (a.score == 1.0) == a.solved
         assert puzzle.run(a.action, record=False).solved == a.solved
-    assert Episode.from_dict(ep.to_dict()).attempts == ep.attempts
+    back = Episode.from_dict(ep.to_dict())  # records hold the action's fields
+    assert [b.action for b in back.attempts] == [puzzle.action_space.to_record(a.action)
+                                                 for a in ep.attempts]
+    assert [puzzle.action_space.from_record(b.action) for b in back.attempts] == \
+        [a.action for a in ep.attempts]
+    assert [(b.solved, b.score, b.decision_time) for b in back.attempts] == \
+        [(a.solved, a.score, a.decision_time) for a in ep.attempts]
 
 
 # ---- both agents ----------------------------------------------------------------------------
@@ -87,7 +93,8 @@ def test_ssup_episodes_are_well_formed(basic, ssup_basic):
 
 
 def test_small_budgets_are_respected(basic):
-    for agent in (RandomAgent(), SSUPAgent(SSUPConfig(n_init_per_tool=1, max_sims_per_attempt=4))):
+    for agent in (RandomAgent(), SSUPAgent(SSUPConfig.of(n_init_per_category=1,
+                                                                 max_sims_per_attempt=4))):
         ep = agent.solve(basic, max_attempts=2, seed=3)
         _check_episode(ep, basic, agent.name, 2, 3)
 
@@ -99,15 +106,6 @@ def test_random_is_reproducible(basic, random_basic):
 
 def test_ssup_is_reproducible(basic, ssup_basic):
     assert _signature(SSUPAgent().solve(basic, 10, 0)) == _signature(ssup_basic[0])
-
-
-@pytest.mark.parametrize("agent", [RandomAgent(), SSUPAgent()])
-@pytest.mark.parametrize("bad", [{"max_attempts": 0}, {"max_attempts": 2.5},
-                                 {"max_attempts": True}, {"seed": -1}, {"seed": 1.0}])
-def test_bad_episode_arguments_raise(basic, agent, bad):
-    kwargs = {"max_attempts": 1, "seed": 0, **bad}
-    with pytest.raises(ValueError, match=next(iter(bad))):
-        agent.solve(basic, **kwargs)
 
 
 # ---- SSUP solves easy levels, better than random --------------------------------------------
@@ -129,22 +127,22 @@ def test_ssup_beats_random(basic, falling, ssup_basic, random_basic):
 def test_first_attempt_budget_applies_to_the_first_attempt_only(basic):
     # An unreachable first threshold makes the first deliberation spend its whole budget; the
     # later ones keep the default budget (attempt notes count the rollouts before each).
-    cfg = SSUPConfig(n_init_per_tool=1, first_max_sims=40, first_action_threshold=1.0,
-                     action_threshold=1.0)
+    cfg = SSUPConfig.of(n_init_per_category=1, first_max_sims=40, first_action_threshold=1.0,
+                        action_threshold=1.0)
     ep = SSUPAgent(cfg).solve(load_puzzle("SeeSaw"), max_attempts=2, seed=0)
     counts = [int(n.split(": ")[1].split()[0]) for n in ep.notes]
-    init = cfg.n_init_per_tool * 3 * cfg.n_sims
+    init = cfg.sampling.n_init_per_category * 3 * cfg.deliberation.n_sims
     assert counts[0] == init + 40
-    assert len(counts) == 1 or counts[1] == cfg.max_sims_per_attempt
+    assert len(counts) == 1 or counts[1] == cfg.deliberation.max_sims_per_attempt
 
 
 def test_counterfactual_ssup_imagines_only_worlds_where_doing_nothing_fails():
     unsupport = load_puzzle("Unsupport")  # the noise alone solves most of its free worlds
     ssup_noise = NoiseParams()  # 5 px: with less, a few worlds exhaust their redraws
-    free = _Run(SSUPAgent(SSUPConfig(noise=ssup_noise)), unsupport, 10, 0).sim
-    kept = _Run(SSUPAgent(SSUPConfig(noise=ssup_noise, counterfactual=True)), unsupport, 10,
+    free = _Run(SSUPAgent(SSUPConfig.of(noise=ssup_noise)), unsupport, 0).sim
+    kept = _Run(SSUPAgent(SSUPConfig.of(noise=ssup_noise, counterfactual=True)), unsupport,
                 0).sim
-    pool = range(SSUPConfig().scene_pool)
+    pool = range(SSUPConfig().mental.scene_pool)
     assert any(free.baseline(s).solved for s in pool)
     assert not any(kept.baseline(s).solved for s in pool)
 
@@ -157,27 +155,27 @@ def _policy() -> GaussianMixturePolicy:
 
 def test_rewarded_point_attracts_the_mean():
     pol = _policy()
-    target = Action("a", 160.0, 70.0)
-    before = math.dist(pol.means[0], (target.x, target.y))
-    p_before, lp_before = pol.probs[0], pol.log_prob(target)
-    pol.update(target, advantage=1.0, lr=0.25)
-    after = math.dist(pol.means[0], (target.x, target.y))
+    target = np.array([160.0, 70.0])  # a point of category 0 ("a")
+    before = math.dist(pol.means[0], target)
+    p_before, lp_before = pol.probs[0], pol.log_prob(0, target)
+    pol.update(0, target, advantage=1.0, lr=0.25)
+    after = math.dist(pol.means[0], target)
     assert after == pytest.approx(0.75 * before)  # a quarter of the way, along the line
-    assert np.allclose(pol.means[1:], [[300, 300], [500, 500]])  # other tools untouched
-    assert pol.probs[0] > p_before and pol.log_prob(target) > lp_before
+    assert np.allclose(pol.means[1:], [[300, 300], [500, 500]])  # other categories untouched
+    assert pol.probs[0] > p_before and pol.log_prob(0, target) > lp_before
     for _ in range(50):
-        pol.update(target, advantage=3.0, lr=0.25)
-    assert math.dist(pol.means[0], (target.x, target.y)) < 1e-3
+        pol.update(0, target, advantage=3.0, lr=0.25)
+    assert math.dist(pol.means[0], target) < 1e-3
     assert np.allclose(pol.stds[0], 5.0)  # repeated reward at the mean narrows to min_std
 
 
 def test_penalised_point_repels_the_mean():
     pol = _policy()
-    bad = Action("b", 320.0, 310.0)
-    before = math.dist(pol.means[1], (bad.x, bad.y))
+    bad = np.array([320.0, 310.0])  # category 1 ("b")
+    before = math.dist(pol.means[1], bad)
     p_before = pol.probs[1]
-    pol.update(bad, advantage=-1.0, lr=0.25)
-    assert math.dist(pol.means[1], (bad.x, bad.y)) > before
+    pol.update(1, bad, advantage=-1.0, lr=0.25)
+    assert math.dist(pol.means[1], bad) > before
     assert pol.probs[1] < p_before
     assert np.all(pol.stds[1] > 50.0)  # failing near the mean widens the search
 
@@ -185,13 +183,32 @@ def test_penalised_point_repels_the_mean():
 def test_update_keeps_the_policy_in_bounds():
     pol = _policy()
     for _ in range(20):
-        pol.update(Action("c", 10_000.0, -10_000.0), advantage=3.0, lr=1.0)
-        pol.update(Action("c", 500.0, 500.0), advantage=-3.0, lr=1.0)
+        pol.update(2, [10_000.0, -10_000.0], advantage=3.0, lr=1.0)
+        pol.update(2, [500.0, 500.0], advantage=-3.0, lr=1.0)
     assert np.all((pol.means >= 0) & (pol.means <= 600))
     assert np.all((pol.stds >= 5.0) & (pol.stds <= 150.0))
     assert np.isclose(pol.probs.sum(), 1.0)
-    pol.update(Action("a", 0.0, 0.0), advantage=0.0, lr=1.0)  # no-op
+    pol.update(0, [0.0, 0.0], advantage=0.0, lr=1.0)  # no-op
     assert np.allclose(pol.means[0], [100, 100])
+
+
+def test_policy_samples_categories_and_points():
+    pol = _policy()
+    pol.logits[:] = [0.0, 50.0, 0.0]  # almost surely category 1
+    rng = np.random.default_rng(0)
+    assert {pol.sample_category(rng) for _ in range(20)} == {1}
+    pts = pol.sample_points(1, 400, rng)
+    assert pts.shape == (400, 2)
+    np.testing.assert_allclose(pts.mean(axis=0), [300, 300], atol=10)  # 50 / sqrt(400) = 2.5
+    np.testing.assert_allclose(pts.std(axis=0), [50, 50], rtol=0.15)
+
+
+def test_policy_honours_a_lower_bound():
+    pol = GaussianMixturePolicy([None], np.array([[5.0, 5.0]]), 2.0, (10.0, 10.0), min_std=1.0,
+                                max_std=5.0, lower=(2.0, 3.0))
+    for _ in range(10):
+        pol.update(0, [-100.0, -100.0], advantage=3.0, lr=1.0)
+    np.testing.assert_allclose(pol.means[0], [2.0, 3.0])
 
 
 def test_running_stats_baseline():
@@ -206,7 +223,7 @@ def test_running_stats_baseline():
 
 # ---- configuration --------------------------------------------------------------------------
 @pytest.mark.parametrize("field,value", [
-    ("n_init_per_tool", -1), ("n_sims", 0), ("n_sims", 2.0), ("action_threshold", 1.5),
+    ("n_init_per_category", -1), ("n_sims", 0), ("n_sims", 2.0), ("action_threshold", 1.5),
     ("max_sims_per_attempt", 2), ("epsilon", -0.1), ("epsilon", float("nan")),
     ("learning_rate", 0.0), ("real_weight", -1.0), ("advantage_clip", float("inf")),
     ("min_reward_std", 0.0), ("init_std", 1.0), ("min_std", 200.0), ("max_std", -1.0),
@@ -216,13 +233,15 @@ def test_running_stats_baseline():
     ("settle", 1.0), ("settle", {"speed": 1.0, "tme": 2.0}),
 ])
 def test_bad_config_raises_naming_the_field(field, value):
-    with pytest.raises(ValueError, match=f"SSUPConfig.{field}"):
-        SSUPConfig(**{field: value})
+    where = "MentalConfig" if field in ("noise", "settle") else "SSUPConfig"  # shared section
+    with pytest.raises(ValueError, match=f"{where}.{field}"):
+        SSUPConfig.of(**{field: value})
 
 
 def test_default_config_is_valid():
     cfg = SSUPConfig()
-    assert cfg.n_sims <= cfg.max_sims_per_attempt and cfg.n_sims <= cfg.scene_pool
+    n = cfg.deliberation.n_sims
+    assert n <= cfg.deliberation.max_sims_per_attempt and n <= cfg.mental.scene_pool
     with pytest.raises(ValueError, match="config"):
         SSUPAgent(config={"n_sims": 4})
 

@@ -13,7 +13,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from pik_kernel import gp as gp_module
-from pik_kernel.action_space import VTActionSpace
+from pik_kernel.action_space import TensorActionSpace
 from pik_kernel.agents import CausalPIKAgent, CausalPIKConfig, Episode, RBFBOAgent
 from pik_kernel.effects import (
     EFFECT_MODELS,
@@ -178,7 +178,7 @@ def test_body_positions_instead_of_box_centres(basic):
 
 # ---- the simulator effect model ------------------------------------------------------------
 def test_simulator_effects_protocol_and_cache(basic, monkeypatch):
-    space = VTActionSpace(basic)
+    space = TensorActionSpace(basic)
     model = SimulatorEffects(basic, space)
     assert isinstance(model, EffectModel) and isinstance(model, RolloutEffects)
     assert (model.num_objects, model.effect_dim) == (1, 2)
@@ -203,7 +203,7 @@ def test_simulator_effects_protocol_and_cache(basic, monkeypatch):
 
 
 def test_parallel_effects_match_serial(basic):
-    space = VTActionSpace(basic)
+    space = TensorActionSpace(basic)
     _, X = space.sobol_candidates(16, seed=1)
     serial = SimulatorEffects(basic, space)(X)
     parallel = SimulatorEffects(basic, space, n_jobs=2, parallel_min=2)
@@ -212,7 +212,7 @@ def test_parallel_effects_match_serial(basic):
 
 
 def test_a_real_rollout_overrides_the_cache(basic):
-    space = VTActionSpace(basic)
+    space = TensorActionSpace(basic)
     model = CachedEffects(SimulatorEffects(basic, space, params=EffectParams(scale=10.0)))
     x = space.encode([ON_BALL])
     before = model(x)
@@ -224,7 +224,7 @@ def test_a_real_rollout_overrides_the_cache(basic):
 
 
 def test_registry_builds_models_by_name(basic):
-    space = VTActionSpace(basic)
+    space = TensorActionSpace(basic)
     model = make_effect_model("simulator", basic, space, params=EffectParams(scale=10.0),
                               seed=3, max_time=5.0)
     assert isinstance(model, SimulatorEffects) and isinstance(model, RolloutEffects)
@@ -235,7 +235,7 @@ def test_registry_builds_models_by_name(basic):
 
 
 def test_spin_effects_through_the_kernel(basic):
-    space = VTActionSpace(basic)
+    space = TensorActionSpace(basic)
     _, X = space.sobol_candidates(24, seed=0)
     X = torch.cat([space.encode([ON_BALL]), X])
     spin = CachedEffects(SimulatorEffects(basic, space, EffectParams(state="velocity+spin")))
@@ -263,7 +263,7 @@ def test_effects_protocol_is_a_deprecated_alias(monkeypatch):
 def test_noisy_simulator_effects_are_deterministic(basic):
     from puzzles.noise import NoiseParams
 
-    space = VTActionSpace(basic)
+    space = TensorActionSpace(basic)
     a = SimulatorEffects(basic, space, noise=NoiseParams(), seed=3)
     b = CachedEffects(SimulatorEffects(basic, space, noise=NoiseParams(), seed=3))
     x = space.encode([ON_BALL])
@@ -272,7 +272,7 @@ def test_noisy_simulator_effects_are_deterministic(basic):
 
 
 def test_kernel_on_simulator_effects(basic):
-    space = VTActionSpace(basic)
+    space = TensorActionSpace(basic)
     model = SimulatorEffects(basic, space)
     _, X = space.sobol_candidates(64, seed=0)
     K = ScaleKernel(PhysicsInformedKernel(CachedEffects(model)))(X).to_dense()
@@ -283,7 +283,7 @@ def test_kernel_on_simulator_effects(basic):
 
 # ---- the action space ----------------------------------------------------------------------
 def test_action_space_round_trip_and_candidates(basic):
-    space = VTActionSpace(basic)
+    space = TensorActionSpace(basic)
     assert space.dim == 3 and space.cat_dims == [2] and space.cont_dims == [0, 1]
     X = space.encode([ON_BALL, Action("obj3", 300.0, 450.0)])
     torch.testing.assert_close(X, torch.tensor([[0.15, 260 / 600, 0.0], [0.5, 0.75, 2.0]],
@@ -331,7 +331,7 @@ def test_fallback_when_fitting_fails(basic, monkeypatch):
         raise torch.linalg.LinAlgError("simulated failure")
 
     monkeypatch.setattr(gp_module, "fit_gpytorch_mll", broken)
-    config = CausalPIKConfig(num_candidates=64, mental_samples=1)
+    config = CausalPIKConfig.of(num_candidates=64, mental_samples=1)
     ep = CausalPIKAgent(config).solve(basic, max_attempts=3, seed=5)
     check_episode(ep, 3)
     assert any("robust retry failed" in n for n in ep.notes)
@@ -341,7 +341,7 @@ def test_fallback_when_fitting_fails(basic, monkeypatch):
 
 
 def test_rbf_agent_runs(basic):
-    config = CausalPIKConfig(num_candidates=64, mental_samples=1)
+    config = CausalPIKConfig.of(num_candidates=64, mental_samples=1)
     ep = RBFBOAgent(config).solve(basic, max_attempts=2, seed=0)
     assert ep.agent == "rbf-bo"
     check_episode(ep, 2)
@@ -349,21 +349,21 @@ def test_rbf_agent_runs(basic):
 
 
 def test_paper_variant_runs(basic):
-    config = CausalPIKConfig(num_candidates=64, mental_samples=1, kernel_variant="paper")
+    config = CausalPIKConfig.of(num_candidates=64, mental_samples=1, kernel_variant="paper")
     check_episode(CausalPIKAgent(config).solve(basic, max_attempts=2, seed=1), 2)
 
 
 def test_config_validation():
-    with pytest.raises(ValueError):
-        CausalPIKConfig(num_top=0)
-    with pytest.raises(ValueError):
-        CausalPIKConfig(beta=-1.0)
+    with pytest.raises(ValueError, match="DeliberationConfig.num_top"):
+        CausalPIKConfig.of(num_top=0)
+    with pytest.raises(ValueError, match="DeliberationConfig.beta"):
+        CausalPIKConfig.of(beta=-1.0)
 
 
 def test_imagined_outcomes_are_learned_and_replaced_by_real_ones(basic):
-    config = CausalPIKConfig(num_candidates=64, prior_candidates=32, local_candidates=8,
-                             num_top=4, mental_samples=1, confirm_top=1, mental_rounds=2,
-                             learn_from_mental=True, candidate_snap=40.0)
+    config = CausalPIKConfig.of(num_candidates=64, prior_candidates=32, num_top=4,
+                                mental_samples=1, mental_rounds=2, learn_from_mental=True,
+                                snap=40.0)
     agent = CausalPIKAgent(config)
     seen = []
     original = agent._add_data
@@ -379,13 +379,14 @@ def test_imagined_outcomes_are_learned_and_replaced_by_real_ones(basic):
     ep = agent.solve(basic, max_attempts=3, seed=4)
     check_episode(ep, 3)
     imagined = [n for n, real, _, _ in seen if not real]
-    assert imagined[0] == config.num_prior and set(imagined[1:]) == {config.num_top}
+    assert imagined[0] == config.candidates.num_prior
+    assert set(imagined[1:]) == {config.deliberation.num_top}
     assert sum(real for _, real, _, _ in seen) == len(ep.attempts)
 
 
 def test_act_threshold_stops_the_rounds(basic, monkeypatch):
-    config = CausalPIKConfig(num_candidates=64, num_top=3, mental_samples=1, mental_rounds=4,
-                             act_threshold=0.0)
+    config = CausalPIKConfig.of(num_candidates=64, num_top=3, mental_samples=1,
+                                mental_rounds=4, act_threshold=0.0)
     agent = CausalPIKAgent(config)
     calls = []
     monkeypatch.setattr(agent, "_acquisition",
@@ -396,67 +397,63 @@ def test_act_threshold_stops_the_rounds(basic, monkeypatch):
 
 
 def test_new_options_are_validated():
-    for bad in ({"mental_rounds": 0}, {"confirm_samples": 0}, {"local_sigma": -1.0},
-                {"prior_candidates": -1}, {"candidate_snap": float("nan")}):
-        with pytest.raises(ValueError, match=next(iter(bad))):
-            CausalPIKConfig(**bad)
+    for bad, where in (({"mental_rounds": 0}, "DeliberationConfig.mental_rounds"),
+                       ({"prior_candidates": -1}, "CandidateConfig.prior_candidates"),
+                       ({"candidate_snap": float("nan")}, "CandidateConfig.snap"),
+                       ({"snap": -1.0}, "CandidateConfig.snap")):
+        with pytest.raises(ValueError, match=where):
+            CausalPIKConfig.of(**bad)
 
 
-def test_first_attempt_thinks_longer_and_posterior_choice(basic, monkeypatch):
-    config = CausalPIKConfig(num_candidates=64, prior_candidates=32, num_top=3,
-                             mental_samples=1, first_mental_rounds=3, choose_by="posterior",
-                             act_threshold=float("inf"))
+def test_first_attempt_thinks_longer(basic, monkeypatch):
+    config = CausalPIKConfig.of(num_candidates=64, prior_candidates=32, num_top=3,
+                                mental_samples=1, first_mental_rounds=3,
+                                act_threshold=float("inf"))
     agent = CausalPIKAgent(config)
-    rounds, chosen = [], []
+    rounds = []
     monkeypatch.setattr(agent, "_acquisition",
                         lambda state, robust, _f=agent._acquisition:
                         rounds.append(len(state.rows)) or _f(state, robust))
-    monkeypatch.setattr(agent, "_best_posterior_mean",
-                        lambda state, actions, _f=agent._best_posterior_mean:
-                        chosen.append(_f(state, actions)) or chosen[-1])
     ep = agent.solve(basic, max_attempts=2, seed=3)
     check_episode(ep, 2)
     assert rounds[:3] == [9, 12, 15]  # three rounds before attempt 1, each adding 3 estimates
     assert len(rounds) == 3 + (len(ep.attempts) - 1)
-    assert [c.action for c in ep.attempts] == chosen
-    with pytest.raises(ValueError, match="choose_by"):
-        CausalPIKConfig(choose_by="best")
     for bad in (0, (2, 0), 1.5, True):
         with pytest.raises(ValueError, match="first_mental_rounds"):
-            CausalPIKConfig(first_mental_rounds=bad)
+            CausalPIKConfig.of(first_mental_rounds=bad)
 
 
 def test_rounds_follow_the_first_attempts_schedule():
-    config = CausalPIKConfig(first_mental_rounds=[6, 3], mental_rounds=2)
-    assert config.first_mental_rounds == (6, 3)
-    assert [config.rounds(a) for a in (1, 2, 3, 10)] == [6, 3, 2, 2]
-    assert CausalPIKConfig(first_mental_rounds=None).rounds(1) == 1
-    assert [CausalPIKConfig().rounds(a) for a in (1, 2)] == [20, 1]
+    config = CausalPIKConfig.of(first_mental_rounds=[6, 3], mental_rounds=2)
+    assert config.deliberation.first_mental_rounds == (6, 3)
+    assert [config.deliberation.rounds(a) for a in (1, 2, 3, 10)] == [6, 3, 2, 2]
+    assert CausalPIKConfig.of(first_mental_rounds=None).deliberation.rounds(1) == 1
+    assert [CausalPIKConfig().deliberation.rounds(a) for a in (1, 2)] == [20, 1]
 
 
 def test_settle_rule_config():
-    assert CausalPIKConfig().settle == SettleRule()
-    assert CausalPIKConfig.paper().settle is None  # the paper's loop runs every rollout out
-    assert CausalPIKConfig(settle={"speed": 3.0}).settle == SettleRule(speed=3.0)
+    assert CausalPIKConfig().mental.settle == SettleRule()
+    assert CausalPIKConfig.paper().mental.settle is None  # the paper's loop runs rollouts out
+    assert CausalPIKConfig.of(settle={"speed": 3.0}).mental.settle == SettleRule(speed=3.0)
     for bad in ({"sped": 3.0}, {"duration": 0.0}, 2.0):
-        with pytest.raises(ValueError, match="CausalPIKConfig.settle|SettleRule.duration"):
-            CausalPIKConfig(settle=bad)
+        with pytest.raises(ValueError, match="MentalConfig.settle|SettleRule.duration"):
+            CausalPIKConfig.of(settle=bad)
 
 
 def test_rounds_draw_their_worlds_from_the_scene_pool(basic, monkeypatch):
-    config = CausalPIKConfig(num_candidates=64, prior_candidates=32, num_top=2,
-                             mental_samples=2, scene_pool=5, first_mental_rounds=3,
-                             act_threshold=float("inf"))
+    config = CausalPIKConfig.of(num_candidates=64, prior_candidates=32, num_top=2,
+                                mental_samples=2, scene_pool=5, first_mental_rounds=3,
+                                act_threshold=float("inf"))
     agent = CausalPIKAgent(config)
     used = []
     monkeypatch.setattr(agent, "_mental_score",
                         lambda state, action, seeds, _f=agent._mental_score:
                         used.append(tuple(seeds)) or _f(state, action, seeds))
     ep = agent.solve(basic, max_attempts=2, seed=1)
-    rounds = [s for s in used if s[0] >= 10_000][::config.num_top]  # one entry per round
+    rounds = [s for s in used if s[0] >= 10_000][::config.deliberation.num_top]  # one entry per round
     assert rounds[:3] == [(10_000, 10_001), (10_002, 10_003), (10_004, 10_000)]
     assert len(rounds) == 3 + (len(ep.attempts) - 1)
     with pytest.raises(ValueError, match="scene_pool"):
-        CausalPIKConfig(scene_pool=2)  # fewer worlds than mental_samples
+        CausalPIKConfig.of(scene_pool=2)  # fewer worlds than mental_samples
     paper = CausalPIKConfig.paper()
-    assert paper.scene_pool is None and not paper.counterfactual
+    assert paper.mental.scene_pool is None and not paper.mental.counterfactual
