@@ -15,7 +15,7 @@ import argparse
 
 import numpy as np
 
-from pik_kernel.action_space import VTActionSpace
+from pik_kernel.action_space import TensorActionSpace
 from pik_kernel.agents.causal_pik import CausalPIKConfig
 from puzzles.families.vt.library import ORIGINAL_LEVELS, load_puzzle
 
@@ -23,7 +23,7 @@ from puzzles.families.vt.library import ORIGINAL_LEVELS, load_puzzle
 def candidates(puzzle, config: CausalPIKConfig, seed: int) -> list:
     """The candidate set :class:`~pik_kernel.agents.causal_pik.BOAgent` draws (before the
     episode's prior points, so the prior draws use a generator of their own)."""
-    space = VTActionSpace(puzzle)
+    space = TensorActionSpace(puzzle)
     actions, _ = space.sobol_candidates(config.num_candidates, seed=seed,
                                         snap=config.candidate_snap)
     if config.prior_candidates:

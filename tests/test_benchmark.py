@@ -39,6 +39,7 @@ from pik_kernel.bench import (
 )
 from pik_kernel.bench.cli import app
 from pik_kernel.bench.plots import write_plots
+from puzzles import Action
 from puzzles.families.vt.library import ORIGINAL_LEVELS
 
 runner = CliRunner()
@@ -84,8 +85,8 @@ class FakeAgent:
         n = at if at is not None else max_attempts
         ep = Episode(self.name, puzzle.name, seed, max_attempts)
         for i in range(1, n + 1):
-            ep.attempts.append(Attempt("obj1", float(i), np.float64(2.0), np.bool_(i == at),
-                                       float(i == at), 0.01 * i))
+            ep.attempts.append(Attempt(Action("obj1", float(i), np.float64(2.0)),
+                                       np.bool_(i == at), float(i == at), 0.01 * i))
         return ep
 
 

@@ -7,7 +7,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from pik_kernel.action_space import VTActionSpace
+from pik_kernel.action_space import TensorActionSpace
 from puzzles import Action
 from puzzles.families.vt.library import load_puzzle
 from puzzles.families.vt.priors import ObjectPrior
@@ -67,7 +67,7 @@ def test_snapped_actions_are_legal_vertical_moves(bridge, raw, max_shift):
 
 
 def test_snapped_candidates_add_surface_placements(bridge):
-    space = VTActionSpace(bridge)
+    space = TensorActionSpace(bridge)
     dropped, _ = space.sobol_candidates(300, seed=1)
     snapped, X = space.sobol_candidates(300, seed=1, snap=60.0)
     assert len(snapped) > len(dropped)

@@ -167,8 +167,8 @@ def make_effects(puzzle: Puzzle, config: CausalPIKConfig | None = None,
     """
     c = config if config is not None else CausalPIKConfig()
     return CachedEffects(make_effect_model("simulator", puzzle, VTActionSpace(puzzle),
-                                           params=c.effect_params, seed=seed,
-                                           noise=c.effect_noise))
+                                           params=c.effects.params, seed=seed,
+                                           noise=c.effects.noise))
 
 
 @contextmanager
@@ -232,13 +232,13 @@ def fit_observations(puzzle: Puzzle, observations: Sequence[Observation], kernel
         effects = None
     error: Exception | None = None
     for robust in (False, True):
-        with torch.random.fork_rng(), _torch_threads(c.torch_threads):
+        with torch.random.fork_rng(), _torch_threads(c.gp.torch_threads):
             torch.manual_seed(seed)
             try:
                 model = fit_model(lambda X, Y, likelihood: agent.make_model(X, Y, effects,
                                                                             likelihood),
-                                  train_X, train_Y, robust=robust, jitter=c.jitter,
-                                  min_noise=c.robust_min_noise)
+                                  train_X, train_Y, robust=robust, jitter=c.gp.jitter,
+                                  min_noise=c.gp.robust_min_noise)
                 model.eval()
                 return model, space
             except NUMERICAL_ERRORS as err:
@@ -274,7 +274,7 @@ def posterior_maps(puzzle: Puzzle, observations: Sequence[Observation], kernel: 
     elif effects is None:
         effects = make_effects(puzzle, config, seed)
     model, space = fit_observations(puzzle, observations, kernel, config, seed, effects)
-    threads = (config if config is not None else CausalPIKConfig()).torch_threads
+    threads = (config if config is not None else CausalPIKConfig()).gp.torch_threads
     xs, ys = grid_axes(puzzle, grid)
     gx, gy = np.meshgrid(xs, ys)  # ny x nx
     cells = list(zip(gx.ravel().tolist(), gy.ravel().tolist()))

@@ -25,7 +25,7 @@ from pik_kernel.auccess import VT_MAX_ATTEMPTS
 from pik_kernel.bench.errors import BenchmarkError
 
 if TYPE_CHECKING:
-    from puzzles.rollout import Puzzle
+    from puzzles.puzzle import Puzzle
     from puzzles.spec import PuzzleSpec
 
 FAMILIES = ("vt",)
@@ -199,7 +199,7 @@ def load_level(source: str, family: str = DEFAULT_FAMILY) -> Puzzle:
     Raises:
         BenchmarkError: unknown level, or an unreadable or invalid file.
     """
-    from puzzles.rollout import Puzzle
+    from puzzles.puzzle import Puzzle
 
     _check_family(family)
     if is_level_file(source, family):

@@ -4,7 +4,7 @@ A factory in :data:`EFFECT_MODELS` is called as
 
     factory(puzzle, space, params=params, seed=seed, **options)
 
-with the puzzle, its :class:`~pik_kernel.action_space.ActionSpace` (to decode ``n x d`` rows into
+with the puzzle, its :class:`~pik_kernel.action_space.TensorActionSpace` (to decode ``n x d`` rows into
 actions), the effect definition :class:`~pik_kernel.effects.simulator.EffectParams` (``D`` comes
 from the puzzle, ``s`` from ``params.effect_dim``) and a seed, plus the model's own keyword
 options; it returns a :class:`~pik_kernel.effects.protocol.RolloutEffects` (an effect model that
@@ -22,7 +22,7 @@ from __future__ import annotations
 from collections.abc import Callable
 from typing import Any
 
-from pik_kernel.action_space import ActionSpace
+from pik_kernel.action_space import TensorActionSpace
 from pik_kernel.effects.protocol import RolloutEffects
 from pik_kernel.effects.simulator import EffectParams, SimulatorEffects
 from puzzles import Puzzle
@@ -35,7 +35,7 @@ EFFECT_MODELS: dict[str, EffectFactory] = {"simulator": SimulatorEffects}
 """Effect-model factories by name (see the module docstring for the call)."""
 
 
-def make_effect_model(name: str, puzzle: Puzzle, space: ActionSpace,
+def make_effect_model(name: str, puzzle: Puzzle, space: TensorActionSpace,
                       params: EffectParams | None = None, seed: int = 0,
                       **options: Any) -> RolloutEffects:
     r"""Build the effect model registered as ``name`` (uncached).

@@ -48,7 +48,7 @@ import numpy as np
 import torch
 from torch import Tensor
 
-from pik_kernel.action_space import ActionSpace, VTActionSpace
+from pik_kernel.action_space import TensorActionSpace
 from puzzles import Action, Puzzle, Rollout
 from puzzles.world import TOOL_NAME
 
@@ -255,7 +255,7 @@ class SimulatorEffects:
 
     Args:
         puzzle: The puzzle.
-        space: Its action space (default :class:`~pik_kernel.action_space.VTActionSpace`).
+        space: Its action space (default :class:`~pik_kernel.action_space.TensorActionSpace`).
         params: The effect definition.
         noise: ``None`` (exact simulator) or :class:`puzzles.noise.NoiseParams` for the noisy
             mental simulator.
@@ -272,14 +272,14 @@ class SimulatorEffects:
         simulations: Number of actions simulated so far.
     """
 
-    def __init__(self, puzzle: Puzzle, space: ActionSpace | None = None,
+    def __init__(self, puzzle: Puzzle, space: TensorActionSpace | None = None,
                  params: EffectParams | None = None, noise: Any = None, seed: int = 0,
                  max_time: float | None = None, n_jobs: int = 1,
                  parallel_min: int = 64) -> None:
         self.puzzle = puzzle
         self.n_jobs = int(n_jobs)
         self.parallel_min = int(parallel_min)
-        self.space = space if space is not None else VTActionSpace(puzzle)
+        self.space = space if space is not None else TensorActionSpace(puzzle)
         self.params = params if params is not None else EffectParams()
         self.objects = list(puzzle.dynamic_objects())
         self.num_objects = len(self.objects)
