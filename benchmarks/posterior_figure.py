@@ -1,7 +1,8 @@
 """The posterior figure (the Causal-PIK paper's Figure 5) for the docs.
 
-For each level, the GP posterior mean score over the ``(x, y)`` plane for each tool, after the
-same two observed placements (:data:`pik_kernel.posterior.DEFAULT_OBSERVATIONS`: a near success
+For each level, the GP posterior mean score over the puzzle's action space, one map per category
+(per tool, over the placement point ``(x, y)``, for Virtual Tools), after the same two observed
+placements (:data:`pik_kernel.posterior.DEFAULT_OBSERVATIONS`: a near success
 and a failure, run and scored in the real puzzle), with the Physics-Informed kernel (Causal-PIK's
 GP) above the RBF kernel (RBF-BO's GP). Writes ``docs/img/posterior_<level>.png``.
 
@@ -53,12 +54,14 @@ def main(argv: list[str] | None = None) -> None:
                 for k in ("pik", "rbf")}
         path = plot_posterior_maps(puzzle, obs, args.out / f"posterior_{level.lower()}.png",
                                    maps=maps)
+        space = puzzle.action_space
         print(f"{level}: observations " + ", ".join(
-            f"{a.tool} ({a.x:.0f}, {a.y:.0f}) -> {s:.3f}" for a, s in obs))
-        for k, by_tool in maps.items():
-            stats = ", ".join(f"{t} [{np.nanmin(m.mean):.2f}, {np.nanmax(m.mean):.2f}]"
-                              for t, m in by_tool.items())
-            print(f"  {k}: mean range per tool: {stats}")
+            f"{space.categories[c]} ({v[0]:.0f}, {v[1]:.0f}) -> {s:.3f}"
+            for (c, v), s in ((space.split(a), s) for a, s in obs)))
+        for k, by_category in maps.items():
+            stats = ", ".join(f"{c} [{np.nanmin(m.mean):.2f}, {np.nanmax(m.mean):.2f}]"
+                              for c, m in by_category.items())
+            print(f"  {k}: mean range per category: {stats}")
         print(f"  {effects.model.simulations} effect simulations; wrote {path} "
               f"in {time.perf_counter() - t0:.1f} s", flush=True)
 

@@ -450,7 +450,8 @@ def test_rounds_draw_their_worlds_from_the_scene_pool(basic, monkeypatch):
                         lambda state, action, seeds, _f=agent._mental_score:
                         used.append(tuple(seeds)) or _f(state, action, seeds))
     ep = agent.solve(basic, max_attempts=2, seed=1)
-    rounds = [s for s in used if s[0] >= 10_000][::config.deliberation.num_top]  # one entry per round
+    per_round = config.deliberation.num_top
+    rounds = [s for s in used if s[0] >= 10_000][::per_round]  # one entry per round
     assert rounds[:3] == [(10_000, 10_001), (10_002, 10_003), (10_004, 10_000)]
     assert len(rounds) == 3 + (len(ep.attempts) - 1)
     with pytest.raises(ValueError, match="scene_pool"):

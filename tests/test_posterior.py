@@ -58,6 +58,30 @@ def test_grid_axes_are_cell_centres(basic):
         grid_axes(basic, 0)
 
 
+def test_grid_axes_follow_the_action_space_bounds(basic):
+    from types import SimpleNamespace
+
+    xs, ys = grid_axes(basic.action_space, (4, 2))  # the space itself: the same grid
+    np.testing.assert_array_equal(xs, grid_axes(basic, (4, 2))[0])
+    np.testing.assert_array_equal(ys, grid_axes(basic, (4, 2))[1])
+    space = SimpleNamespace(lower=np.array([-1.0, 10.0, 0.0]), upper=np.array([1.0, 20.0, 5.0]))
+    xs, ys = grid_axes(space, (2, 5))  # only the first two continuous values
+    np.testing.assert_allclose(xs, [-0.5, 0.5])
+    np.testing.assert_allclose(ys, [11, 13, 15, 17, 19])
+    with pytest.raises(ValueError, match="two continuous values"):
+        grid_axes(SimpleNamespace(lower=np.zeros(1), upper=np.ones(1)), 3)
+
+
+def test_maps_are_keyed_by_the_space_categories(basic, maps):
+    for by_category in maps.values():
+        assert list(by_category) == basic.action_space.categories
+
+
+def test_fixed_values_must_fit_the_space(basic, observations):
+    with pytest.raises(ValueError, match="fixed must give the 0 continuous value"):
+        posterior_maps(basic, observations, "rbf", grid=2, fixed=[1.0])
+
+
 def test_shapes(basic, maps):
     xs_want, ys_want = grid_axes(basic, GRID)
     for by_tool in maps.values():

@@ -2,7 +2,11 @@ r"""The posterior picture of the Causal-PIK paper's Figure 5: what the GP believ
 
 For one level and a few observed actions (typically two: a near success and a failure), fit the
 GP each agent would fit to just those observations and map its posterior mean score over the
-``(x, y)`` plane, one map per tool:
+puzzle's action space: one map per category of the space (:attr:`~puzzles.actions.ActionSpace
+.categories`), over its first two continuous values in world units (between
+:attr:`~puzzles.actions.ActionSpace.lower` and :attr:`~puzzles.actions.ActionSpace.upper`;
+any further continuous values held fixed). For Virtual Tools that is one map per tool over the
+placement point ``(x, y)``:
 
 * the **Physics-Informed kernel** (:class:`~pik_kernel.agents.causal_pik.CausalPIKAgent`)
   compares actions by their causal effects, so the belief spreads to every placement, of *any*
@@ -10,26 +14,27 @@ GP each agent would fit to just those observations and map its posterior mean sc
   raises the mean of the other tools' placements that have the same effect, and the regions
   that have no effect stay near the prior;
 * the **RBF kernel** (:class:`~pik_kernel.agents.causal_pik.RBFBOAgent`) only knows how far apart
-  two placements are (and whether the tool is the same), so the belief is a blob around each
+  two actions are (and whether the category is the same), so the belief is a blob around each
   observation.
 
 The models are built by the agents' own :meth:`~pik_kernel.agents.causal_pik.BOAgent.make_model`
 and fitted the way the agents fit them (:func:`pik_kernel.gp.fit_model`, with the agents' robust
 retry on numerical trouble). The Physics-Informed kernel's effect model is
-:class:`~pik_kernel.effects.SimulatorEffects` configured as in the agent (``config.effect_params``,
-``config.effect_noise``, seeded by ``seed``) in a :class:`~pik_kernel.effects.CachedEffects`, and
+:func:`~pik_kernel.effects.make_effect_model` configured as in the agent (the config's
+:class:`~pik_kernel.agents.bo_config.EffectsConfig`, seeded by ``seed``) in a
+:class:`~pik_kernel.effects.CachedEffects`, and
 the observed actions' effects come from their real rollouts
 (:meth:`~pik_kernel.effects.CachedEffects.override`), as in an episode.
 
-Cells whose centre is an illegal placement (overlapping an object or outside the world; checked
-with :meth:`puzzles.rollout.Puzzle.legal_mask`) are ``NaN``.
+Cells whose centre is an illegal action (for tool placements: overlapping an object or outside
+the world; checked with :meth:`puzzles.actions.ActionSpace.legal_mask`) are ``NaN``.
 
 Example:
     >>> from puzzles.families.vt.library import load_puzzle
     >>> puzzle = load_puzzle("Basic")
     >>> obs = default_observations(puzzle)           # [(Action, score), (Action, score)]
     >>> maps = posterior_maps(puzzle, obs, kernel="pik", grid=20)
-    >>> xs, ys, mean = maps["obj1"]                   # mean: len(ys) x len(xs)
+    >>> xs, ys, mean = maps["obj1"]                   # per category; mean: len(ys) x len(xs)
     >>> plot_posterior_maps(puzzle, obs, "posterior_basic.png", grid=40)  # doctest: +SKIP
 """
 
@@ -49,11 +54,12 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.colors import Colormap
 from matplotlib.figure import Figure
 
-from pik_kernel.action_space import VTActionSpace
+from pik_kernel.action_space import TensorActionSpace
 from pik_kernel.agents.causal_pik import BOAgent, CausalPIKAgent, CausalPIKConfig, RBFBOAgent
 from pik_kernel.effects import CachedEffects, make_effect_model
 from pik_kernel.gp import NUMERICAL_ERRORS, fit_model
 from puzzles import Action, Puzzle
+from puzzles.actions import ActionSpace
 from puzzles.render import draw_scene
 from puzzles.score import score
 
@@ -71,7 +77,7 @@ __all__ = [
 ]
 
 Kernel = Literal["pik", "rbf"]
-Observation = tuple[Action, float]
+Observation = tuple[Any, float]
 
 KERNEL_LABELS: dict[str, str] = {"pik": "Physics-Informed kernel", "rbf": "RBF kernel"}
 """Row labels of :func:`plot_posterior_maps`."""
@@ -91,13 +97,14 @@ DEFAULT_OBSERVATIONS: dict[str, tuple[Action, Action]] = {
 
 
 class PosteriorMap(NamedTuple):
-    r"""The posterior mean of one tool over the plane.
+    r"""The posterior mean of one category over its first two continuous values.
 
     Attributes:
-        xs: ``nx`` cell centres along ``x`` (px).
-        ys: ``ny`` cell centres along ``y`` (px, ``y`` up).
-        mean: ``ny x nx`` posterior mean score, row ``i`` at height ``ys[i]`` (``imshow`` with
-            ``origin="lower"``); ``NaN`` where placing the tool is illegal.
+        xs: ``nx`` cell centres along the first continuous value (world units; ``x`` in px for
+            Virtual Tools).
+        ys: ``ny`` cell centres along the second (``y`` in px, up, for Virtual Tools).
+        mean: ``ny x nx`` posterior mean score, row ``i`` at ``ys[i]`` (``imshow`` with
+            ``origin="lower"``); ``NaN`` where the action is illegal.
     """
 
     xs: np.ndarray
@@ -105,21 +112,36 @@ class PosteriorMap(NamedTuple):
     mean: np.ndarray
 
 
-def grid_axes(puzzle: Puzzle, grid: int | tuple[int, int] = 40) -> tuple[np.ndarray, np.ndarray]:
-    r"""Cell centres of a regular grid over the world.
+def _space(puzzle: Puzzle | ActionSpace | TensorActionSpace) -> ActionSpace:
+    """The puzzle's action space (numpy), with at least two continuous values."""
+    space = puzzle.space if isinstance(puzzle, TensorActionSpace) else (
+        puzzle.action_space if isinstance(puzzle, Puzzle) else puzzle)
+    if len(space.lower) < 2:
+        raise ValueError(f"posterior maps need two continuous values; {space!r} has "
+                         f"{len(space.lower)}")
+    return space
+
+
+def grid_axes(puzzle: Puzzle | ActionSpace, grid: int | tuple[int, int] = 40
+              ) -> tuple[np.ndarray, np.ndarray]:
+    r"""Cell centres of a regular grid over the first two continuous values of the action space.
 
     Args:
-        puzzle: The puzzle (its width and height).
+        puzzle: The puzzle (or its action space): the bounds
+            :attr:`~puzzles.actions.ActionSpace.lower` and ``upper`` of those values (the
+            world's width and height for Virtual Tools).
         grid: Cells per side, or ``(nx, ny)``.
 
     Returns:
-        ``xs`` (``nx``) and ``ys`` (``ny``), in px.
+        ``xs`` (``nx``) and ``ys`` (``ny``), in world units.
     """
     nx, ny = (grid, grid) if isinstance(grid, int) else grid
     if nx < 1 or ny < 1:
         raise ValueError(f"grid must be positive, got {grid!r}")
-    xs = (np.arange(nx) + 0.5) * puzzle.width / nx
-    ys = (np.arange(ny) + 0.5) * puzzle.height / ny
+    space = _space(puzzle)
+    lo, hi = space.lower[:2], space.upper[:2]
+    xs = lo[0] + (np.arange(nx) + 0.5) * (hi[0] - lo[0]) / nx
+    ys = lo[1] + (np.arange(ny) + 0.5) * (hi[1] - lo[1]) / ny
     return xs, ys
 
 
@@ -159,16 +181,16 @@ def make_effects(puzzle: Puzzle, config: CausalPIKConfig | None = None,
     Args:
         puzzle: The puzzle.
         config: The agent's config (default :class:`CausalPIKConfig`).
-        seed: The episode seed (selects the fixed noisy scene of ``config.effect_noise``).
+        seed: The episode seed (selects the fixed noisy scene of ``EffectsConfig.noise``).
 
     Returns:
-        A fresh :class:`~pik_kernel.effects.SimulatorEffects` (in process; ``.model``) in an
-        empty :class:`~pik_kernel.effects.CachedEffects`.
+        A fresh effect model of ``EffectsConfig.model`` (``.model``; by default
+        :class:`~pik_kernel.effects.SimulatorEffects`, in process) in an empty
+        :class:`~pik_kernel.effects.CachedEffects`.
     """
-    c = config if config is not None else CausalPIKConfig()
-    return CachedEffects(make_effect_model("simulator", puzzle, VTActionSpace(puzzle),
-                                           params=c.effects.params, seed=seed,
-                                           noise=c.effects.noise))
+    e = (config if config is not None else CausalPIKConfig()).effects
+    return CachedEffects(make_effect_model(e.model, puzzle, TensorActionSpace(puzzle),
+                                           params=e.params, seed=seed, noise=e.noise))
 
 
 @contextmanager
@@ -193,13 +215,13 @@ def _agent(kernel: str, config: CausalPIKConfig | None) -> BOAgent:
 
 def fit_observations(puzzle: Puzzle, observations: Sequence[Observation], kernel: Kernel = "pik",
                      config: CausalPIKConfig | None = None, seed: int = 0,
-                     effects: CachedEffects | None = None) -> tuple[Model, VTActionSpace]:
+                     effects: CachedEffects | None = None) -> tuple[Model, TensorActionSpace]:
     r"""Fit the agent's GP to a few observed ``(action, score)`` pairs.
 
     The model comes from the agent's :meth:`~pik_kernel.agents.causal_pik.BOAgent.make_model`
     and is fitted as the agents fit it (:func:`~pik_kernel.gp.fit_model`; on a numerical error,
-    one retry with ``config.jitter`` and the noise floor ``config.robust_min_noise``), with torch
-    limited to ``config.torch_threads`` threads as during an episode. For ``"pik"`` every
+    one retry with ``GPConfig.jitter`` and the noise floor ``GPConfig.robust_min_noise``), with
+    torch limited to ``GPConfig.torch_threads`` threads as during an episode. For ``"pik"`` every
     observed action is run in the real puzzle and its effects recorded with
     :meth:`~pik_kernel.effects.CachedEffects.override`.
 
@@ -219,7 +241,7 @@ def fit_observations(puzzle: Puzzle, observations: Sequence[Observation], kernel
     c = agent.config
     if not observations:
         raise ValueError("at least one observation is needed")
-    space = VTActionSpace(puzzle)
+    space = TensorActionSpace(puzzle)
     actions = [puzzle.check_action(a) for a, _ in observations]
     train_X = space.encode(actions)
     train_Y = torch.tensor([[float(s)] for _, s in observations], dtype=space.dtype)
@@ -236,7 +258,7 @@ def fit_observations(puzzle: Puzzle, observations: Sequence[Observation], kernel
             torch.manual_seed(seed)
             try:
                 model = fit_model(lambda X, Y, likelihood: agent.make_model(X, Y, effects,
-                                                                            likelihood),
+                                                                            likelihood, space),
                                   train_X, train_Y, robust=robust, jitter=c.gp.jitter,
                                   min_noise=c.gp.robust_min_noise)
                 model.eval()
@@ -249,25 +271,30 @@ def fit_observations(puzzle: Puzzle, observations: Sequence[Observation], kernel
 def posterior_maps(puzzle: Puzzle, observations: Sequence[Observation], kernel: Kernel = "pik",
                    grid: int | tuple[int, int] = 40, config: CausalPIKConfig | None = None,
                    seed: int = 0, effects: CachedEffects | None = None,
-                   chunk: int = 1024) -> dict[str, PosteriorMap]:
-    r"""The GP posterior mean score over the plane, for every tool, after ``observations``.
+                   chunk: int = 1024, fixed: Sequence[float] | None = None
+                   ) -> dict[Any, PosteriorMap]:
+    r"""The GP posterior mean score over the action space, per category, after ``observations``.
 
     Args:
         puzzle: The puzzle.
         observations: ``(action, score)`` pairs, e.g. :func:`default_observations` or
             :func:`score_actions` of your own placements.
         kernel: ``"pik"`` (Causal-PIK) or ``"rbf"`` (RBF-BO).
-        grid: Cells per side (or ``(nx, ny)``); the map is evaluated at the cell centres.
+        grid: Cells per side (or ``(nx, ny)``) over the first two continuous values
+            (:func:`grid_axes`); the map is evaluated at the cell centres.
         config: The agents' config (default :class:`CausalPIKConfig`).
         seed: See :func:`fit_observations`.
         effects: See :func:`fit_observations` (ignored for ``"rbf"``). For ``"pik"`` every
-            legal cell of every tool is simulated once (``3 * grid**2`` placements at most;
-            10-20 s for ``grid=40``).
+            legal cell of every category is simulated once (for Virtual Tools
+            ``3 * grid**2`` placements at most; 10-20 s for ``grid=40``).
         chunk: Cells per posterior evaluation.
+        fixed: Values of the continuous values after the first two, if the space has more
+            (default: the middle of their bounds).
 
     Returns:
-        ``{tool: PosteriorMap(xs, ys, mean)}`` in the puzzle's tool order; ``mean`` is
-        ``len(ys) x len(xs)`` with ``NaN`` on illegal cells.
+        ``{category: PosteriorMap(xs, ys, mean)}`` in the order of the space's
+        :attr:`~puzzles.actions.ActionSpace.categories` (tool names for Virtual Tools);
+        ``mean`` is ``len(ys) x len(xs)`` with ``NaN`` on illegal cells.
     """
     if kernel != "pik":
         effects = None  # the RBF GP never looks at effects: simulate nothing
@@ -275,13 +302,15 @@ def posterior_maps(puzzle: Puzzle, observations: Sequence[Observation], kernel: 
         effects = make_effects(puzzle, config, seed)
     model, space = fit_observations(puzzle, observations, kernel, config, seed, effects)
     threads = (config if config is not None else CausalPIKConfig()).gp.torch_threads
-    xs, ys = grid_axes(puzzle, grid)
+    plane = _space(space)
+    xs, ys = grid_axes(plane, grid)
+    rest = _fixed_values(plane, fixed)
     gx, gy = np.meshgrid(xs, ys)  # ny x nx
-    cells = list(zip(gx.ravel().tolist(), gy.ravel().tolist()))
-    out: dict[str, PosteriorMap] = {}
-    for tool in puzzle.tool_names:
-        actions = [Action(tool, x, y) for x, y in cells]
-        legal = np.flatnonzero(puzzle.legal_mask(actions))
+    cells = [[x, y, *rest] for x, y in zip(gx.ravel().tolist(), gy.ravel().tolist())]
+    out: dict[Any, PosteriorMap] = {}
+    for k, category in enumerate(plane.categories):
+        actions = [plane.join(k, v) for v in cells]
+        legal = np.flatnonzero(plane.legal_mask(actions))
         mean = np.full(len(actions), np.nan)
         if len(legal):
             X = space.encode([actions[i] for i in legal])
@@ -292,8 +321,19 @@ def posterior_maps(puzzle: Puzzle, observations: Sequence[Observation], kernel: 
                 parts = [model.posterior(X[i:i + chunk]).mean.squeeze(-1)
                          for i in range(0, len(X), chunk)]
             mean[legal] = torch.cat(parts).double().numpy()
-        out[tool] = PosteriorMap(xs, ys, mean.reshape(gx.shape))
+        out[category] = PosteriorMap(xs, ys, mean.reshape(gx.shape))
     return out
+
+
+def _fixed_values(space: ActionSpace, fixed: Sequence[float] | None) -> list[float]:
+    """The continuous values after the first two: ``fixed``, or the middle of their bounds."""
+    n = len(space.lower) - 2
+    if fixed is None:
+        return ((space.lower[2:] + space.upper[2:]) / 2).tolist()
+    if len(fixed) != n:
+        raise ValueError(f"fixed must give the {n} continuous value(s) after the first two, "
+                         f"got {list(fixed)!r}")
+    return [float(v) for v in fixed]
 
 
 def _marker(value: float) -> tuple[str, str]:
@@ -307,15 +347,17 @@ def plot_posterior_maps(puzzle: Puzzle, observations: Sequence[Observation], pat
                         grid: int | tuple[int, int] = 40, config: CausalPIKConfig | None = None,
                         seed: int = 0, kernels: Sequence[Kernel] = ("pik", "rbf"),
                         effects: CachedEffects | None = None,
-                        maps: dict[str, dict[str, PosteriorMap]] | None = None,
+                        maps: dict[str, dict[Any, PosteriorMap]] | None = None,
                         cmap: str | Colormap = "viridis", alpha: float = 0.8,
                         scene_alpha: float = 0.6, dpi: int = 130) -> Path:
-    r"""Figure 5 of the paper: one row per kernel, one column per tool, a shared colour bar.
+    r"""Figure 5 of the paper: one row per kernel, one column per category (tool), a shared
+    colour bar.
 
-    Each panel shows the posterior mean score of placing that tool at each point, over the scene
-    (drawn underneath; illegal cells are left transparent, so the objects show through). The
-    observed placements are marked on every panel, filled on the panel of the tool that was
-    used and as outlines on the others, with their scores.
+    Each panel shows the posterior mean score of that category's actions over the first two
+    continuous values (for Virtual Tools: placing that tool at each point), over the scene
+    (drawn underneath in world coordinates; illegal cells are left transparent, so the objects
+    show through). The observed actions are marked on every panel, filled on the panel of their
+    own category and as outlines on the others, with their scores.
 
     Args:
         puzzle: The puzzle.
@@ -338,52 +380,57 @@ def plot_posterior_maps(puzzle: Puzzle, observations: Sequence[Observation], pat
     if maps is None:
         maps = {k: posterior_maps(puzzle, observations, k, grid, config, seed,
                                   effects if k == "pik" else None) for k in kernels}
-    tools = puzzle.tool_names
+    space = _space(puzzle)
+    categories = space.categories
     values = np.concatenate([m.mean.ravel() for k in kernels for m in maps[k].values()])
     finite = values[np.isfinite(values)]
     vmin, vmax = (float(finite.min()), float(finite.max())) if finite.size else (0.0, 1.0)
     if vmax - vmin < 1e-9:
         vmin, vmax = vmin - 0.5, vmax + 0.5
     W, H = puzzle.width, puzzle.height
-    mid_x = float(np.mean([a.x for a, _ in observations])) if observations else W / 2
+    (x0, y0), (x1, y1) = space.lower[:2], space.upper[:2]
+    seen = [(*space.split(puzzle.check_action(a)), value) for a, value in observations]
+    mid_x = float(np.mean([v[0] for _, v, _ in seen])) if seen else (x0 + x1) / 2
     scene = np.flipud(np.asarray(draw_scene(puzzle, scale=300.0 / max(W, H))))
-    fig = Figure(figsize=(3.0 * len(tools) + 1.2, 3.0 * len(kernels) + 0.7), layout="constrained")
+    fig = Figure(figsize=(3.0 * len(categories) + 1.2, 3.0 * len(kernels) + 0.7),
+                 layout="constrained")
     FigureCanvasAgg(fig)
-    axes = fig.subplots(len(kernels), len(tools), squeeze=False, sharex=True, sharey=True)
+    axes = fig.subplots(len(kernels), len(categories), squeeze=False, sharex=True, sharey=True)
     image = None
     for r, k in enumerate(kernels):
-        for c, tool in enumerate(tools):
+        for c, category in enumerate(categories):
             ax = axes[r][c]
-            m = maps[k][tool]
+            m = maps[k][category]
             ax.imshow(scene, origin="lower", extent=(0, W, 0, H), alpha=scene_alpha,
                       interpolation="bilinear")
-            image = ax.imshow(np.ma.masked_invalid(m.mean), origin="lower", extent=(0, W, 0, H),
-                              cmap=cmap, vmin=vmin, vmax=vmax, alpha=alpha,
-                              interpolation="nearest")
-            for a, value in observations:
+            image = ax.imshow(np.ma.masked_invalid(m.mean), origin="lower",
+                              extent=(x0, x1, y0, y1), cmap=cmap, vmin=vmin, vmax=vmax,
+                              alpha=alpha, interpolation="nearest")
+            for cat, v, value in seen:
                 marker, colour = _marker(value)
-                same = a.tool == tool
-                ax.scatter([a.x], [a.y], marker=marker, s=110 if same else 70,
+                same = cat == c
+                ax.scatter([v[0]], [v[1]], marker=marker, s=110 if same else 70,
                            facecolors=colour if same else "none",
                            edgecolors="black" if same else colour, linewidths=1.4 if same else 1.6,
                            zorder=5)
                 if same:
-                    right = a.x >= mid_x  # label on the side away from the other placements
-                    ax.annotate(f"{value:.2f}", (a.x, a.y), xytext=(7, 7) if right else (-7, 7),
+                    right = v[0] >= mid_x  # label on the side away from the other actions
+                    ax.annotate(f"{value:.2f}", (v[0], v[1]), xytext=(7, 7) if right else (-7, 7),
                                 ha="left" if right else "right", va="bottom",
                                 textcoords="offset points", fontsize=8, color="black",
                                 bbox={"boxstyle": "round,pad=0.15", "fc": "white", "alpha": 0.8})
-            ax.set_xlim(0, W)
-            ax.set_ylim(0, H)
+            ax.set_xlim(x0, x1)
+            ax.set_ylim(y0, y1)
             ax.set_xticks([])
             ax.set_yticks([])
             if r == 0:
-                ax.set_title(f"tool {tool}", fontsize=10)
+                ax.set_title(str(category), fontsize=10)
             if c == 0:
                 ax.set_ylabel(KERNEL_LABELS.get(k, k), fontsize=10)
     if image is not None:
         fig.colorbar(image, ax=axes.ravel().tolist(), shrink=0.85, label="posterior mean score")
-    used = ", ".join(f"{a.tool} at ({a.x:.0f}, {a.y:.0f}): {v:.2f}" for a, v in observations)
+    used = ", ".join(f"{categories[cat]} at ({v[0]:.0f}, {v[1]:.0f}): {value:.2f}"
+                     for cat, v, value in seen)
     fig.suptitle(f"{puzzle.name}: GP posterior mean after {len(observations)} observations "
                  f"({used})", fontsize=10)
     path = Path(path)
