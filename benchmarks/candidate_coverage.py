@@ -16,19 +16,18 @@ import argparse
 import numpy as np
 
 from pik_kernel.action_space import TensorActionSpace
-from pik_kernel.agents.causal_pik import CausalPIKConfig
+from pik_kernel.agents.bo_config import CausalPIKConfig
 from puzzles.families.vt.library import ORIGINAL_LEVELS, load_puzzle
 
 
 def candidates(puzzle, config: CausalPIKConfig, seed: int) -> list:
     """The candidate set :class:`~pik_kernel.agents.causal_pik.BOAgent` draws (before the
     episode's prior points, so the prior draws use a generator of their own)."""
-    space = TensorActionSpace(puzzle)
-    actions, _ = space.sobol_candidates(config.num_candidates, seed=seed,
-                                        snap=config.candidate_snap)
-    if config.prior_candidates:
+    space, c = TensorActionSpace(puzzle), config.candidates
+    actions, _ = space.sobol_candidates(c.num_candidates, seed=seed, snap=c.snap)
+    if c.prior_candidates:
         rng = np.random.default_rng(seed)
-        actions = actions + config.prior.sample_batch(puzzle, config.prior_candidates, rng)
+        actions = actions + c.prior.sample_batch(puzzle, c.prior_candidates, rng)
     return actions
 
 

@@ -18,7 +18,7 @@ import argparse
 import re
 from pathlib import Path
 
-from pik_kernel.agents.causal_pik import CausalPIKConfig
+from pik_kernel.agents.bo_config import DeliberationConfig
 from pik_kernel.bench import read_results
 
 _ROLLOUTS = re.compile(r"mental rollouts: (\d+)")
@@ -27,13 +27,14 @@ _ROLLOUTS = re.compile(r"mental rollouts: (\d+)")
 def first_decision(row: dict) -> tuple[int, int]:
     """``(mental rollouts of the first decision, its cap)`` of one archived run."""
     s = row["settings"]
-    schedule = CausalPIKConfig(first_mental_rounds=s["first_mental_rounds"],
-                               mental_rounds=s["mental_rounds"])
-    per_round = s["num_top"] * s["mental_samples"]
+    d, c = s.get("deliberation", s), s.get("candidates", s)  # nested, or an older flat record
+    schedule = DeliberationConfig(first_mental_rounds=d["first_mental_rounds"],
+                                  mental_rounds=d["mental_rounds"])
+    per_round = d["num_top"] * d["mental_samples"]
     match = _ROLLOUTS.search(" ".join(row["notes"]))
     total = int(match.group(1)) if match else 0
     later = sum(schedule.rounds(k) for k in range(2, len(row["attempts"]) + 1)) * per_round
-    cap = s["num_prior"] * s["prior_samples"] + schedule.rounds(1) * per_round
+    cap = c["num_prior"] * c["prior_samples"] + schedule.rounds(1) * per_round
     return total - later, cap
 
 

@@ -23,7 +23,7 @@ import numpy as np
 from candidate_coverage import candidates  # beside this script: the episode's candidate set
 from joblib import Parallel, delayed
 
-from pik_kernel.agents.causal_pik import CausalPIKConfig
+from pik_kernel.agents.bo_config import CausalPIKConfig
 from puzzles.families.vt.library import ORIGINAL_LEVELS, load_puzzle
 from puzzles.noise import MentalSimulator, NoiseParams
 

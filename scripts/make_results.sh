@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # The measurements behind docs/results.md (about 7 h on 2 cores), then the tables and plots.
-# Rows other than the defaults pin what has changed since they were run (e.g. "settle": null).
+# Rows other than the defaults pin what has changed since they were run (e.g. "mental": {"settle":
+# null}). Configs are nested by section (docs/agents.md); flat ones still work, with a warning.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 .venv/bin/pik-bench vt --agent causal-pik --runs 50 --out results/vt-causal-pik.jsonl --no-progress
@@ -8,30 +9,30 @@ for agent in rbf ssup random causal-pik-paper rbf-paper; do
   .venv/bin/pik-bench vt --agent "$agent" --runs 25 --out "results/vt-$agent.jsonl" --no-progress
 done
 .venv/bin/pik-bench vt --agent causal-pik-paper --runs 25 --label causal-pik-paper-band \
-  --no-progress --config '{"prior": {"mode": "band", "sigma": 25}}' \
+  --no-progress --config '{"candidates": {"prior": {"mode": "band", "sigma": 25}}}' \
   --out results/vt-causal-pik-paper-band.jsonl
 .venv/bin/pik-bench vt --agent causal-pik --runs 25 --label causal-pik-1round --no-progress \
-  --config '{"first_mental_rounds": null, "act_threshold": Infinity, "settle": null, "noise": {"position_static": 5, "position_moving": 5}}' \
+  --config '{"deliberation": {"first_mental_rounds": null, "act_threshold": Infinity}, "mental": {"settle": null, "noise": {"position_static": 5, "position_moving": 5}}}' \
   --out results/vt-causal-pik-1round.jsonl
 # The previous defaults: every rollout run to the time limit, a shorter first deliberation
 # (up to 10 rounds, SSUP 124 rollouts; before that 4 rounds, SSUP 20 rollouts) ...
 .venv/bin/pik-bench vt --agent causal-pik --runs 50 --label causal-pik-first10 --no-progress \
-  --config '{"first_mental_rounds": 10, "settle": null}' --out results/vt-causal-pik-first10.jsonl
+  --config '{"deliberation": {"first_mental_rounds": 10}, "mental": {"settle": null}}' --out results/vt-causal-pik-first10.jsonl
 .venv/bin/pik-bench vt --agent rbf --runs 25 --label rbf-first10 --no-progress \
-  --config '{"first_mental_rounds": 10, "settle": null}' --out results/vt-rbf-first10.jsonl
+  --config '{"deliberation": {"first_mental_rounds": 10}, "mental": {"settle": null}}' --out results/vt-rbf-first10.jsonl
 .venv/bin/pik-bench vt --agent ssup --runs 25 --label ssup-first124 --no-progress \
-  --config '{"first_max_sims": 124, "settle": null}' --out results/vt-ssup-first124.jsonl
+  --config '{"deliberation": {"first_max_sims": 124}, "mental": {"settle": null}}' --out results/vt-ssup-first124.jsonl
 for agent in causal-pik rbf; do
   .venv/bin/pik-bench vt --agent "$agent" --runs 25 --label "$agent-first4" --no-progress \
-    --config '{"first_mental_rounds": 4, "settle": null}' --out "results/vt-$agent-first4.jsonl"
+    --config '{"deliberation": {"first_mental_rounds": 4}, "mental": {"settle": null}}' --out "results/vt-$agent-first4.jsonl"
   .venv/bin/pik-bench vt --agent "$agent" --runs 25 --label "$agent-5px" --no-progress \
-    --config '{"first_mental_rounds": 4, "settle": null, "noise": {"position_static": 5, "position_moving": 5}}' \
+    --config '{"deliberation": {"first_mental_rounds": 4}, "mental": {"settle": null, "noise": {"position_static": 5, "position_moving": 5}}}' \
     --out "results/vt-$agent-5px.jsonl"  # ... and with SSUP's own 5 px position noise
 done
 .venv/bin/pik-bench vt --agent ssup --runs 25 --label ssup-first20 --no-progress \
-  --config '{"first_max_sims": null, "settle": null}' --out results/vt-ssup-first20.jsonl
+  --config '{"deliberation": {"first_max_sims": null}, "mental": {"settle": null}}' --out results/vt-ssup-first20.jsonl
 .venv/bin/pik-bench vt --agent ssup --runs 25 --label ssup-5px --no-progress \
-  --config '{"first_max_sims": null, "settle": null, "noise": {"position_static": 5, "position_moving": 5}}' \
+  --config '{"deliberation": {"first_max_sims": null}, "mental": {"settle": null, "noise": {"position_static": 5, "position_moving": 5}}}' \
   --out results/vt-ssup-5px.jsonl
 .venv/bin/pik-bench summary results/vt-*.jsonl --markdown docs/results-table.md
 .venv/bin/pik-bench summary results/vt-{causal-pik,rbf,ssup,random,causal-pik-paper,causal-pik-first10}.jsonl \
