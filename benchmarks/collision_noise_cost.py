@@ -18,8 +18,8 @@ import time
 import numpy as np
 
 import puzzles.noise as noise
-from pik_kernel.agents.mental import mental_noise
 from pik_kernel.agents.bo_config import CausalPIKConfig
+from pik_kernel.agents.mental import mental_noise
 from puzzles.families.vt.library import load_puzzle
 
 _REAL_NOISE = noise.collision_noise
@@ -53,7 +53,8 @@ def _counting(calls: list[int], real: bool):
 def measure(level: str, n_actions: int) -> dict[str, tuple[float, float]]:
     """``{"noise" | "no-op": (ms per rollout, calls per rollout)}`` on one level."""
     puzzle = load_puzzle(level)
-    actions = CausalPIKConfig().candidates.prior.sample_batch(puzzle, n_actions, np.random.default_rng(0))
+    prior = CausalPIKConfig().candidates.prior
+    actions = prior.sample_batch(puzzle, n_actions, np.random.default_rng(0))
     out = {}
     try:
         for name, real in (("noise", True), ("no-op", False)):

@@ -19,8 +19,8 @@ from pathlib import Path
 
 import numpy as np
 
-from pik_kernel.agents.mental import mental_noise
 from pik_kernel.agents.bo_config import CausalPIKConfig
+from pik_kernel.agents.mental import mental_noise
 from pik_kernel.bench import attempt_action, read_results, resolve_levels
 from puzzles.families.vt.library import load_puzzle
 from puzzles.noise import MentalSimulator
@@ -40,7 +40,8 @@ def executed_actions(level: str, n: int) -> list[tuple[str, float, float]]:
 
 def measure(level: str, n_actions: int, n_samples: int) -> dict[str, float]:
     puzzle = load_puzzle(level)
-    prior = CausalPIKConfig().candidates.prior.sample_batch(puzzle, n_actions, np.random.default_rng(0))
+    prior = CausalPIKConfig().candidates.prior.sample_batch(puzzle, n_actions,
+                                                            np.random.default_rng(0))
     actions = executed_actions(level, n_actions) + list(prior)
     sims = {name: MentalSimulator(puzzle, mental_noise(), seed=0, settle=rule)
             for name, rule in (("full", None), ("settle", SettleRule()))}

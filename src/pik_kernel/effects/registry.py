@@ -4,12 +4,12 @@ A factory in :data:`EFFECT_MODELS` is called as
 
     factory(puzzle, space, params=params, seed=seed, **options)
 
-with the puzzle, its :class:`~pik_kernel.action_space.TensorActionSpace` (to decode ``n x d`` rows into
-actions), the effect definition :class:`~pik_kernel.effects.simulator.EffectParams` (``D`` comes
-from the puzzle, ``s`` from ``params.effect_dim``) and a seed, plus the model's own keyword
-options; it returns a :class:`~pik_kernel.effects.protocol.RolloutEffects` (an effect model that
-can also read an executed action's effects off its real rollout). The model is plain: wrap it
-in :class:`~pik_kernel.effects.cache.CachedEffects` for use in a kernel.
+with the puzzle, its :class:`~pik_kernel.action_space.TensorActionSpace` (to decode ``n x d``
+rows into actions), the effect definition :class:`~pik_kernel.effects.simulator.EffectParams`
+(``D`` comes from the puzzle, ``s`` from ``params.effect_dim``) and a seed, plus the model's own
+keyword options; it returns a :class:`~pik_kernel.effects.protocol.RolloutEffects` (an effect
+model that can also read an executed action's effects off its real rollout). The model is plain:
+wrap it in :class:`~pik_kernel.effects.cache.CachedEffects` for use in a kernel.
 
 Registered: ``"simulator"`` (:class:`~pik_kernel.effects.simulator.SimulatorEffects`; options
 ``noise``, ``max_time``, ``n_jobs``, ``parallel_min``). A learned dynamics network registers as
