@@ -23,11 +23,11 @@ supports flexible tool use and physical reasoning* (PNAS 117(47):29302, 2020):
   standard deviation of the rewards. Real outcomes weigh ``w = real_weight`` times more than
   imagined ones.
 
-The policy is initialised from the prior: ``n_init_per_tool`` prior samples per tool are
-simulated, each tool's Gaussian is centred on its best sample, and the policy is updated from
-all of them. Before each real attempt the agent keeps sampling and simulating; it acts as soon as
-an estimate reaches ``action_threshold``, or, after ``max_sims_per_attempt`` noisy rollouts
-without one, with the best action imagined for this attempt.
+The policy is initialised from the prior: ``n_init_per_category`` prior samples per category
+(tool) are simulated, each category's Gaussian is centred on its best sample, and the policy is
+updated from all of them. Before each real attempt the agent keeps sampling and simulating; it
+acts as soon as an estimate reaches ``action_threshold``, or, after ``max_sims_per_attempt``
+noisy rollouts without one, with the best action imagined for this attempt.
 
 Differences from the paper (all documented on :class:`SSUPConfig`): the reward is the project's
 score (normalised distance to the goal, see :mod:`puzzles.score`); the real-outcome baseline is
