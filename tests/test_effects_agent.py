@@ -44,14 +44,16 @@ def basic():
 def synthetic(tracks: dict[str, np.ndarray], dt: float = 0.1, status: str = "unsolved",
               half: float = 5.0, angles: dict[str, np.ndarray] | None = None) -> Rollout:
     """A hand-built rollout: ``T x 2`` centre tracks per name, boxes of half-size ``half``,
-    ``T`` angle tracks per name in ``angles`` (0 for the others)."""
+    ``T`` angle tracks per name in ``angles`` (0 for the others); ``"PLACED"`` is the placed
+    body."""
     names = list(tracks)
     pos = np.stack([tracks[n] for n in names], axis=1).astype(float)
     boxes = np.concatenate([pos - half, pos + half], axis=-1)
     T = len(pos)
     ang = np.stack([(angles or {}).get(n, np.zeros(T)) for n in names], axis=1).astype(float)
     return Rollout(None, status, time=dt * (T - 1), names=names, times=np.arange(T) * dt,
-                   positions=pos, boxes=boxes, angles=ang)
+                   positions=pos, boxes=boxes, angles=ang,
+                   placed="PLACED" if "PLACED" in names else None)
 
 
 # ---- effects of hand-built rollouts --------------------------------------------------------
