@@ -7,7 +7,7 @@ their ratio (new / old).
 
 Workloads (each prints its own seconds):
 
-* ``rollouts``: real rollouts of seeded random legal placements on five levels;
+* ``rollouts``: real rollouts of seeded random legal placements on five levels (3 times);
 * ``legality``: the fast legality check of many placements (``Puzzle.legal_mask``);
 * ``mental``: noisy mental rollouts (with the settle rule);
 * ``decisions``: the summed decision time of Causal-PIK, RBF and SSUP episodes.
@@ -34,9 +34,10 @@ from pik_kernel.priors import uniform_legal
 puzzles = [load_puzzle(n) for n in {levels}]
 acts = [[uniform_legal(p, np.random.default_rng(i)) for i in range(12)] for p in puzzles]
 t = time.perf_counter()
-for p, a in zip(puzzles, acts):
-    for x in a:
-        p.run(x)
+for _ in range(3):
+    for p, a in zip(puzzles, acts):
+        for x in a:
+            p.run(x)
 print(time.perf_counter() - t)
 """,
     "legality": """
