@@ -27,7 +27,7 @@ from torch.quasirandom import SobolEngine
 from puzzles.actions import ActionSpace as _PuzzleActionSpace
 from puzzles.puzzle import Puzzle
 
-__all__ = ["ActionSpace", "TensorActionSpace", "VTActionSpace"]
+__all__ = ["TensorActionSpace"]
 
 
 class TensorActionSpace:
@@ -121,9 +121,13 @@ class TensorActionSpace:
         return actions, self.encode(actions)
 
 
-ActionSpace = TensorActionSpace
-"""Deprecated name of :class:`TensorActionSpace` (kept for one release)."""
 
-VTActionSpace = TensorActionSpace
-"""Deprecated name of :class:`TensorActionSpace` (kept for one release): ``VTActionSpace(puzzle)``
-still wraps the puzzle's tool-placement space."""
+def __getattr__(name: str) -> Any:
+    if name in ("ActionSpace", "VTActionSpace"):  # the adapter's names before the redesign
+        import warnings
+
+        warnings.warn(f"pik_kernel.action_space.{name} is deprecated; use TensorActionSpace "
+                      "(and puzzles.actions.ActionSpace for the numpy space)",
+                      DeprecationWarning, stacklevel=2)
+        return TensorActionSpace
+    raise AttributeError(f"module 'pik_kernel.action_space' has no attribute {name!r}")

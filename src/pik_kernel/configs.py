@@ -52,6 +52,9 @@ def replace_flat(config: C, values: Mapping[str, Any]) -> C:
         else:
             raise ValueError(f"{type(config).__name__} has no field {key!r}; sections are "
                              f"{sorted(names)}")
+    for name, value in list(top.items()):
+        if isinstance(value, Mapping):  # a section given as a dict of its fields
+            top[name] = dataclasses.replace(getattr(config, name), **value)
     for name, fields in sections.items():
         base = top.get(name, getattr(config, name))
         top[name] = dataclasses.replace(base, **fields)

@@ -6,12 +6,13 @@ rest, the same way for every agent:
 * it validates the inputs (a :class:`~puzzles.puzzle.Puzzle`, a positive attempt budget, a
   non-negative seed), with one-line errors;
 * it times each decision: everything the agent does between the end of one real attempt and
-  its next action (the first decision includes the agent's set-up);
+  its next action, learning from that attempt's outcome included (the first decision includes
+  the agent's set-up);
 * it never simulates or counts an invalid action: one that the puzzle's action space rejects,
   or an illegal placement (the puzzle reports it without simulating). The agent is told, and
-  decides again; after ``max_invalid`` of them the episode ends;
+  decides again; once more than ``max_invalid`` of them came, the episode ends;
 * it runs each valid action in the real puzzle, scores it (:func:`puzzles.score.score`), tells
-  the agent and records the :class:`~pik_kernel.agents.base.Attempt`; it stops at the first
+  the agent and records the :class:`Attempt`; it stops at the first
   success or when the attempt budget is spent.
 
 An agent implements :class:`EpisodeAgent`: ``begin`` returns a per-episode
@@ -175,12 +176,12 @@ def run_episode(agent: EpisodeAgent, puzzle: Puzzle, max_attempts: int = 10, see
         puzzle: the puzzle.
         max_attempts: real attempts allowed; the episode stops at the first success.
         seed: the episode's seed (the same seed gives the same episode).
-        max_invalid: invalid actions tolerated before the episode ends (default
+        max_invalid: invalid actions tolerated; the next one ends the episode (default
             ``10 * max_attempts``).
         on_attempt: called with each recorded attempt (progress reports).
 
     Returns:
-        The :class:`~pik_kernel.agents.base.Episode`.
+        The :class:`Episode`.
 
     Raises:
         TypeError: ``puzzle`` is not a puzzle.
@@ -215,12 +216,12 @@ def _attempts(agent: EpisodeAgent, puzzle: Puzzle, episode: Episode, limit: int,
                 break
             continue
         value = score(puzzle, rollout)
-        deliberation.observe(attempt, rollout.action, rollout, value)
         record = Attempt(rollout.action, rollout.solved, value, decision_time)
         episode.attempts.append(record)
         if on_attempt is not None:
             on_attempt(record)
-        watch.lap()  # the real rollout is not decision time
+        watch.lap()  # the real rollout is not decision time; learning from it is
+        deliberation.observe(attempt, rollout.action, rollout, value)
         if rollout.solved:
             break
     finish = getattr(deliberation, "finish", None)

@@ -150,7 +150,7 @@ def score_actions(puzzle: Puzzle, actions: Iterable[Any]) -> list[Observation]:
 
     Args:
         puzzle: The puzzle.
-        actions: Actions (anything :meth:`~puzzles.rollout.Puzzle.run` accepts).
+        actions: Actions (anything :meth:`~puzzles.puzzle.Puzzle.run` accepts).
 
     Returns:
         ``(action, score)`` pairs, in order.
@@ -190,7 +190,8 @@ def make_effects(puzzle: Puzzle, config: CausalPIKConfig | None = None,
     """
     e = (config if config is not None else CausalPIKConfig()).effects
     return CachedEffects(make_effect_model(e.model, puzzle, TensorActionSpace(puzzle),
-                                           params=e.params, seed=seed, noise=e.noise))
+                                           params=e.params, seed=seed,
+                                           **e.factory_options()))
 
 
 @contextmanager

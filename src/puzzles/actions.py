@@ -352,7 +352,8 @@ class UniformPrior:
         return [self.sample(puzzle, rng, legal_only) for _ in range(n)]
 
     def sample_batch(self, puzzle: Puzzle, n: int, rng: np.random.Generator) -> list[Any]:
-        r"""Up to ``n`` actions passing the fast legality check, from ``20 n`` draws at most."""
+        r"""Up to ``n`` actions passing the fast legality check, from at most 20 rounds of
+        ``2 (n - found) + 16`` draws."""
         space = puzzle.action_space
         out: list[Any] = []
         for _ in range(20):

@@ -35,7 +35,7 @@ code is our own. One noisy sample of a scene has two parts:
     objects start at rest, as in the original scene.
 
 * **collision noise** (:func:`collision_noise`), an ``on_build`` hook for
-  :meth:`~puzzles.rollout.Puzzle.run`: a ``pre_solve`` callback on solid-solid and tool-solid
+  :meth:`~puzzles.puzzle.Puzzle.run`: a ``pre_solve`` callback on solid-solid and tool-solid
   contacts that, at every substep and for every contact pair, adds truncated normal noise (sd
   ``collision_elasticity``) to the arbiter's restitution (kept non-negative) and rotates the
   contact normal by a normal angle (sd ``collision_direction``; the reference wraps the angle
@@ -396,7 +396,7 @@ def collision_noise(params: NoiseParams, rng: np.random.Generator, *,
             reference used: every contact point is replaced by the first one.
 
     Returns:
-        ``hook(sim)``, to pass as ``on_build`` to :meth:`~puzzles.rollout.Puzzle.run`.
+        ``hook(sim)``, to pass as ``on_build`` to :meth:`~puzzles.puzzle.Puzzle.run`.
     """
     if not params.collision_noise:
         return _noop
@@ -596,7 +596,7 @@ class MentalSimulator:
         r"""One noisy rollout.
 
         Args:
-            action: as for :meth:`~puzzles.rollout.Puzzle.run` (``None``: no tool).
+            action: as for :meth:`~puzzles.puzzle.Puzzle.run` (``None``: no tool).
             seed: the sample; the same seed gives the identical rollout. ``None`` draws a new
                 sample from the simulator's own stream (reproducible from ``self.seed``).
             record: keep the trajectory.

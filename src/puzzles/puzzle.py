@@ -61,7 +61,7 @@ class Puzzle:
         self._space_factory = action_space
 
     def __repr__(self) -> str:
-        return f"Puzzle({self.name!r}, tools={self.tool_names})"
+        return f"Puzzle({self.name!r}, {self.action_space!r})"
 
     @property
     def name(self) -> str:

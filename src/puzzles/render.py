@@ -22,7 +22,7 @@ import numpy as np
 from PIL import Image, ImageColor, ImageDraw, ImageFont
 
 from puzzles import geometry
-from puzzles.actions import Action
+from puzzles.actions import Action, Placement
 from puzzles.physics import Physics
 from puzzles.puzzle import Puzzle
 from puzzles.rollout import Rollout
@@ -247,7 +247,7 @@ def draw_scene(spec: Puzzle | PuzzleSpec, poses: Mapping[str, Sequence[float]] |
     and the placed tool in blue. Placement hints are not drawn.
 
     Args:
-        spec: the puzzle (a spec or a :class:`~puzzles.rollout.Puzzle`).
+        spec: the puzzle (a spec or a :class:`~puzzles.puzzle.Puzzle`).
         poses: optional map from dynamic object name to its body pose ``(x, y, angle)``: world
             position of the body (the polygon's area centroid, the compound's area-weighted
             centroid, the ball's centre, the container's point centroid, the segment's
@@ -349,12 +349,12 @@ def render_puzzle(puzzle: Puzzle | PuzzleSpec, path: str | Path | None = None,
     r"""The scene with the tool panel to its right, as the game presents a level.
 
     Args:
-        puzzle: the puzzle (a :class:`~puzzles.rollout.Puzzle` or a spec).
+        puzzle: the puzzle (a :class:`~puzzles.puzzle.Puzzle` or a spec).
         path: if given, the PNG is written there.
         scale: pixels per world unit of the scene.
         tool_size: side of each tool box (default: the three boxes span the scene's height).
         action: optionally draw a tool placed by this action (``(tool, x, y)`` or
-            :class:`~puzzles.rollout.Action`), legal or not.
+            :class:`~puzzles.actions.Action`), legal or not.
         antialias: supersampling factor.
 
     Returns:
@@ -381,6 +381,16 @@ def render_puzzle(puzzle: Puzzle | PuzzleSpec, path: str | Path | None = None,
     return out
 
 
+def _placement(puzzle: Puzzle | PuzzleSpec, action: Any) -> Placement | None:
+    """What ``action`` places, by the puzzle's action space (a bare spec: a tool placement)."""
+    if action is None:
+        return None
+    if isinstance(puzzle, Puzzle):
+        return puzzle.action_space.placement(action)
+    a = Action.coerce(action)
+    return Placement(puzzle.tools[a.tool], a.x, a.y)
+
+
 def rollout_frames(puzzle: Puzzle | PuzzleSpec, rollout: Rollout, scale: float = 0.5,
                    every: int = 1, label: bool = True, antialias: int = 1) -> list[Image.Image]:
     r"""The frames of a rollout: the scene at each recorded (``every``-th, and the last) step.
@@ -400,9 +410,9 @@ def rollout_frames(puzzle: Puzzle | PuzzleSpec, rollout: Rollout, scale: float =
         The RGB frames.
     """
     spec, physics = _spec_of(puzzle), _physics_of(puzzle)
-    act = rollout.action
-    if act is not None and math.isfinite(act.x) and math.isfinite(act.y):
-        scene = _SceneGeometry(spec, physics, spec.tools[act.tool], (act.x, act.y))
+    placed = _placement(puzzle, rollout.action)
+    if placed is not None and math.isfinite(placed.x) and math.isfinite(placed.y):
+        scene = _SceneGeometry(spec, physics, placed.parts, (placed.x, placed.y))
     else:
         scene = _SceneGeometry(spec, physics)
     size = (max(1, round(spec.world.width * scale)), max(1, round(spec.world.height * scale)))

@@ -2,7 +2,7 @@ r"""The Causal-PIK score of a rollout: how much closer than doing nothing it get
 
 For a rollout, ``d_c`` is the closest distance, over its recorded times, between the target
 object(s) and the goal; ``d_0`` is the same distance for the puzzle's no-action rollout
-(:attr:`~puzzles.rollout.Puzzle.baseline`). The shaped value is
+(:attr:`~puzzles.puzzle.Puzzle.baseline`). The shaped value is
 
 .. math::  f = (1 - d_c / d_0) \, e^{\beta d_c} \quad\text{if } d_c < d_0, \text{ else } 0,
 
@@ -19,7 +19,7 @@ Choices left open by the paper, made here:
   already and every container of the library is convex. A dynamic container's region moves
   with it (the target is mapped into the container's frame at each recorded time).
 * **Several targets** (several ``objects`` or ``any_object``): the minimum over the targets of
-  :meth:`~puzzles.rollout.Puzzle.targets`, as any one target in the goal makes progress.
+  :meth:`~puzzles.puzzle.Puzzle.targets`, as any one target in the goal makes progress.
 * **Touch goals**: the distance between the axis-aligned boxes of the two objects (0 when they
   overlap), recorded boxes for dynamic objects and the engine's boxes for static ones; with
   ``"*"``, the minimum over every other solid object (tool and walls included, as for the
@@ -305,7 +305,7 @@ def imagined_score(puzzle: Puzzle, sim: MentalSimulator, action: Any, seed: int,
     Args:
         puzzle: the puzzle.
         sim: its mental simulator.
-        action: the action (as for :meth:`~puzzles.rollout.Puzzle.run`).
+        action: the action (as for :meth:`~puzzles.puzzle.Puzzle.run`).
         seed: the noise sample (see :meth:`~puzzles.noise.MentalSimulator.run`).
         beta, unsolved_scale: as for :func:`score`.
     """
@@ -320,7 +320,7 @@ def mental_score(puzzle: Puzzle, sim: MentalSimulator, action: Any, seeds: Itera
     Args:
         puzzle: the puzzle.
         sim: its mental simulator.
-        action: the action (as for :meth:`~puzzles.rollout.Puzzle.run`).
+        action: the action (as for :meth:`~puzzles.puzzle.Puzzle.run`).
         seeds: the noise samples (see :meth:`~puzzles.noise.MentalSimulator.run`).
         counterfactual: score each rollout against its own world's no-action rollout
             (:func:`imagined_score`) instead of the true one's (:func:`score`).

@@ -7,7 +7,7 @@ support under a bridge, a block on a see-saw). The reference SSUP runs place too
 60 % of their placements on Bridge and 36 % on SeeSaw lie within 4 px above a surface, against
 about 1 % of uniformly random legal placements (``ssup_full.csv`` of virtual-tools-backbone).
 
-The search is vectorised over actions with :meth:`~puzzles.rollout.Puzzle.legal_mask`: offsets
+The search is vectorised over actions with :meth:`~puzzles.puzzle.Puzzle.legal_mask`: offsets
 ``±step, ±2 step, ...`` up to ``max_shift`` are checked in one batch, nearest first (up before
 down at equal distance); the first legal offset is refined by bisection against the illegal
 point before it, and the result is kept ``margin`` px clear of the surface.
@@ -50,7 +50,7 @@ def snap_vertical(puzzle: Puzzle, actions: Sequence[Any], max_shift: float = 60.
     Returns:
         ``n`` entries: the action, its snapped version, or ``None`` when no legal point lies
         within ``max_shift``. Every returned action passes
-        :meth:`~puzzles.rollout.Puzzle.legal_mask`.
+        :meth:`~puzzles.puzzle.Puzzle.legal_mask`.
 
     Raises:
         ValueError: a non-positive ``step``, ``0 < max_shift < step`` or a negative

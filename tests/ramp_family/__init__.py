@@ -115,6 +115,7 @@ class RampFamily(Family):
     max_attempts = 5
     splits = ("test", "train")
     physics = RAMP_PHYSICS
+    action_space = DropSpace
 
     def split_names(self, split: str) -> list[str]:
         return {"test": ["Ramp"], "train": ["Ramp_low", "Ramp_high"]}[split]
@@ -122,8 +123,7 @@ class RampFamily(Family):
     def load_puzzle(self, name: str) -> Puzzle:
         if name not in LEDGES:
             raise UnknownPuzzleError(f"no ramp puzzle named {name!r}; puzzles are {list(LEDGES)}")
-        return Puzzle(ramp_spec(name, LEDGES[name]), action_space=DropSpace,
-                      physics=self.physics)
+        return self.puzzle_from_spec(ramp_spec(name, LEDGES[name]))
 
 
 FAMILY = RampFamily()

@@ -131,8 +131,8 @@ class GPConfig:
         jitter: Cholesky jitter of the robust retry after a failed fit.
         robust_min_noise: lower bound of the (standardised) noise variance in that retry.
         torch_threads: torch intra-op threads during an episode (restored after); ``None``
-            leaves torch's setting. The GP's matrices are tiny, and on a shared 2-core machine
-            thread synchronisation made a 10 x 10 Cholesky cost milliseconds, so 1.
+            leaves torch's setting. The GP's matrices are tiny, so thread synchronisation costs
+            more than it saves: 1.
     """
 
     kernel_variant: Literal["psd", "paper"] = "psd"
@@ -157,11 +157,19 @@ class EffectsConfig:
         noise: the noise of that scene (``None``: the exact simulator); default SSUP's scene
             noise with collision noise off, so that a run costs the same as an exact one.
         params: the effect definition (threshold, window, horizon, scale, ...).
+        options: further keyword arguments of the model's factory (e.g. a learned model's
+            checkpoint); ``noise`` is passed to the simulator only.
     """
 
     model: str = "simulator"
     noise: NoiseParams | None = field(default_factory=_scene_noise_only)
     params: EffectParams = field(default_factory=EffectParams)
+    options: dict[str, Any] = field(default_factory=dict)
+
+    def factory_options(self) -> dict[str, Any]:
+        r"""The keyword arguments of :func:`~pik_kernel.effects.make_effect_model` beyond the
+        puzzle, space, params and seed."""
+        return {**({"noise": self.noise} if self.model == "simulator" else {}), **self.options}
 
 
 @dataclass(frozen=True)

@@ -299,7 +299,7 @@ class BOAgent(BaseAgent):
         if self.uses_effects:
             effects = CachedEffects(make_effect_model(
                 c.effects.model, puzzle, space, params=c.effects.params, seed=seed,
-                noise=c.effects.noise))
+                **c.effects.factory_options()))
         prior = c.candidates.prior
         if not prior.fits(puzzle.action_space):
             notes.append(f"{type(prior).__name__} cannot sample {puzzle.action_space!r}; "
@@ -390,7 +390,9 @@ class RBFBOAgent(BOAgent):
     def make_model(self, train_X: Tensor, train_Y: Tensor, effects: CachedEffects | None,
                    likelihood: GaussianLikelihood | None = None,
                    space: TensorActionSpace | None = None) -> Model:
-        cat_dims = [2] if space is None else space.cat_dims
+        if space is None:
+            raise ValueError("the RBF ablation needs the action space (its categorical columns)")
+        cat_dims = space.cat_dims
         if not cat_dims:
             return SingleTaskGP(train_X, train_Y, likelihood=likelihood)
         return MixedSingleTaskGP(train_X, train_Y, cat_dims=cat_dims, likelihood=likelihood)

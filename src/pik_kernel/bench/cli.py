@@ -1,11 +1,12 @@
-r"""The ``pik-bench`` command: run the Virtual Tools benchmark and summarise results.
+r"""The ``pik-bench`` command: run a benchmark family (Virtual Tools by default), summarise.
 
 Examples::
 
     pik-bench vt --agent causal-pik --runs 100 [--levels Basic,Gap,path/to/puzzle.json]
                  [--out results/vt-causal-pik.jsonl] [--jobs -1] [--executor joblib|ray]
                  [--max-attempts 10] [--seed 0]
-                 [--config '{"n_samples": 5}'] [--label NAME] [--plots docs/img]
+                 [--config '{"deliberation": {"num_top": 3}}'] [--label NAME]
+                 [--plots docs/img] [--family vt|module:attribute]
     pik-bench summary results/*.jsonl [--plots docs/img] [--markdown docs/results-table.md]
                       [--runs 25] [--first-seed 8]
     pik-bench agents
@@ -129,7 +130,8 @@ def summary(
     plots: Annotated[Path | None, typer.Option(help="Write the plots into this folder.")] = None,
     markdown: Annotated[Path | None, typer.Option(help="Also write the tables as Markdown.")]
         = None,
-    max_attempts: Annotated[int, typer.Option(help="K of the AUCCESS.", min=1)] = 10,
+    max_attempts: Annotated[int | None, typer.Option(
+        help="K of the AUCCESS (default: the family's attempt cap).", min=1)] = None,
     per_level: Annotated[bool, typer.Option(help="Also print the per-level table.")] = True,
     runs: Annotated[int | None, typer.Option(
         help="Only runs with seed < RUNS (compare files with different run counts on the "
@@ -146,7 +148,8 @@ def summary(
         results = [r for r in results if int(r["seed"]) >= first_seed
                    and (runs is None or int(r["seed"]) < runs)]
         try:
-            _report(results, max_attempts, per_level, plots, markdown, family)
+            k = max_attempts or family_max_attempts(family)
+            _report(results, k, per_level, plots, markdown, family)
         except BenchmarkError as err:
             raise _fail(str(err)) from None
 

@@ -182,11 +182,10 @@ def load_level(source: str, family: str | Family = DEFAULT_FAMILY) -> Puzzle:
         BenchmarkError: unknown family or level, or an unreadable or invalid file.
     """
     from puzzles.families import UnknownPuzzleError
-    from puzzles.puzzle import Puzzle
 
     fam = get_family(family)
     if is_level_file(source, fam):
-        return Puzzle(_read_level_file(source))
+        return fam.puzzle_from_spec(_read_level_file(source))
     try:
         return fam.load_puzzle(source)
     except UnknownPuzzleError as err:

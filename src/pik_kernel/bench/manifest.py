@@ -2,10 +2,11 @@ r"""The archive manifest: what each archived results file in ``docs/results/`` i
 
 ``docs/results/MANIFEST.json`` maps each archive's label to an entry: its file, the agent
 (registry key), the config overrides its runs were made with, the runs per level and the
-seeds, the commit that last wrote the file, the ``pik-bench vt`` command of
-``scripts/make_results.sh`` that makes it again under today's defaults (it may pin fields the
-archived ``config`` lacks: options that did not exist, or had other defaults, when it ran), and
-a one-sentence note.
+seeds, the commit that last wrote the file, the ``pik-bench vt`` command that makes it again
+under the defaults of that commit (it may pin fields the archived ``config`` lacks: options
+that did not exist, or had other defaults, when it ran; its flat ``--config`` fields are still
+accepted and moved into their sections; ``scripts/make_results.sh`` writes them nested), and a
+one-sentence note.
 
 Example::
 

@@ -57,7 +57,8 @@ def parse_config(config: str | Mapping[str, Any] | None) -> dict[str, Any]:
     r"""Agent config overrides from a mapping, a JSON object string, or a JSON file path.
 
     Args:
-        config: ``None``, a dict, ``'{"n_samples": 5}'``, or a path (optionally ``@path``).
+        config: ``None``, a dict, ``'{"deliberation": {"num_top": 3}}'``, or a path
+            (optionally ``@path``).
 
     Returns:
         A plain dict (empty for ``None``).

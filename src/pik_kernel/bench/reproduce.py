@@ -8,6 +8,7 @@ shows it changed no behaviour by replaying the archives in ``docs/results/``.
 
 from __future__ import annotations
 
+import json
 import warnings
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
@@ -22,8 +23,10 @@ __all__ = ["Replay", "attempt_key", "replay", "replay_all"]
 
 def attempt_key(attempt: Mapping[str, Any]) -> tuple:
     r"""What must reproduce of one attempt record: its action, whether it solved, its score."""
-    return (tuple(sorted(attempt_action(attempt).items())), bool(attempt["solved"]),
-            float(attempt["score"]))
+    action = attempt_action(attempt)
+    key = json.dumps(action, sort_keys=True) if not isinstance(action, dict) else \
+        tuple(sorted(action.items()))
+    return key, bool(attempt["solved"]), float(attempt["score"])
 
 
 @dataclass(frozen=True)

@@ -1,4 +1,4 @@
-r"""Causal effects of Virtual Tools actions, as defined by Causal-PIK (Parés-Morlans et al. 2025).
+r"""Causal effects of a puzzle's actions, as defined by Causal-PIK (Parés-Morlans et al. 2025).
 
 The *causal event* of an action is the moment the placed tool comes closest to the dynamic
 objects. With ``c_X(t)`` the centre of object ``X`` at recorded step ``t`` (the centre of its
@@ -16,7 +16,7 @@ with the later index clamped to the rollout's last step (a solved run stops earl
 state then stands for the rest of the window), and ``e_O = 0`` when the displacement
 ``|c_O(t_event + window) - c_O(t_event)|`` is below ``min_change`` px. Only steps up to
 ``horizon`` seconds are searched for the event (so that a short simulation of
-``horizon + window`` seconds yields the same effects as the full 20 s rollout).
+``horizon + window`` seconds yields the same effects as the full rollout).
 
 Which state's change is taken is :attr:`EffectParams.state` (the keys of :data:`STATES`):
 

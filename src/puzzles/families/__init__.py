@@ -8,7 +8,9 @@ r"""Benchmark families as a registry: a family is a folder here plus one entry i
     puzzle = vt.load_puzzle("Basic")
 
 An entry is ``"module:attribute"`` (imported on first use) or a :class:`~.base.Family`;
-:func:`register_family` adds one at run time (a test's tiny family, a user's own benchmark).
+:func:`register_family` adds one at run time (a test's tiny family, a user's own benchmark);
+such an entry exists in its own process only, so parallel workers need ``"module:attribute"``
+instead (see :func:`pik_kernel.bench.levels.get_family`).
 """
 
 from __future__ import annotations

@@ -10,10 +10,13 @@ tool snaps onto a surface) lives in its folder; the engine (:mod:`puzzles.world`
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
+from collections.abc import Callable
 from typing import Any
 
+from puzzles.actions import ActionSpace, ToolPlacementSpace
 from puzzles.physics import Physics
 from puzzles.puzzle import Puzzle
+from puzzles.spec import PuzzleSpec
 
 __all__ = ["Family", "UnknownPuzzleError"]
 
@@ -34,6 +37,7 @@ class Family(ABC):
         max_attempts: real attempts an agent gets per puzzle (the AUCCESS ``K``).
         splits: the split names, the evaluation one first (VT: ``("test", "train")``).
         physics: the run rules of the family's puzzles (:class:`~puzzles.physics.Physics`).
+        action_space: the class of its puzzles' action space (default: tool placements).
     """
 
     name: str
@@ -41,6 +45,7 @@ class Family(ABC):
     max_attempts: int
     splits: tuple[str, ...]
     physics: Physics
+    action_space: Callable[[Puzzle], ActionSpace] = ToolPlacementSpace
 
     def __repr__(self) -> str:
         return f"<family {self.name!r}: {self.description}>"
@@ -67,6 +72,11 @@ class Family(ABC):
     def load_puzzle(self, name: str) -> Puzzle:
         r"""The puzzle called ``name``, with the family's physics and action space; raises
         :class:`UnknownPuzzleError` naming where to look."""
+
+    def puzzle_from_spec(self, spec: PuzzleSpec) -> Puzzle:
+        r"""A puzzle of this family from a spec (a puzzle file of the family's kind): the
+        family's action space, and the spec's own physics or else the family's."""
+        return Puzzle(spec, action_space=self.action_space, physics=spec.physics or self.physics)
 
     def has_puzzle(self, name: str) -> bool:
         r"""Whether :meth:`load_puzzle` knows ``name``."""

@@ -25,8 +25,8 @@ A draw outside the world or whose placement is illegal is redrawn (rejection sam
 ``max_tries`` draws; after that the point is drawn uniformly over the world until a legal one
 is found (some levels, e.g. Shafts, keep their dynamic objects where no tool fits).
 
-Draws are checked in batches with the fast :meth:`~puzzles.rollout.Puzzle.legal_mask` and the
-first legal draw is confirmed with the exact :meth:`~puzzles.rollout.Puzzle.is_legal`, so the
+Draws are checked in batches with the fast :meth:`~puzzles.puzzle.Puzzle.legal_mask` and the
+first legal draw is confirmed with the exact :meth:`~puzzles.puzzle.Puzzle.is_legal`, so the
 returned action is exactly legal and is distributed as the first legal draw of the sequential
 procedure.
 """
@@ -128,7 +128,7 @@ class ObjectPrior:
         r"""Up to ``n`` legal actions from the prior, drawn and checked in bulk.
 
         Unlike :meth:`sample_many` there is no per-sample fallback to uniform positions and
-        legality is the fast :meth:`~puzzles.rollout.Puzzle.legal_mask` only: this is for
+        legality is the fast :meth:`~puzzles.puzzle.Puzzle.legal_mask` only: this is for
         candidate sets (whose members are checked again when executed).
 
         Args:
