@@ -11,6 +11,7 @@ from hypothesis import strategies as st
 
 from puzzles import ActionError, Puzzle, load_vt_level
 from puzzles.families.vt.library import load_puzzle
+from puzzles.families.vt.physics import VT_PHYSICS
 from puzzles.rollout import simulate
 
 SUCCESS_TIME_TOLERANCE = 0.3 + 1e-9
@@ -260,3 +261,14 @@ def test_goals_do_not_import_the_world():
     tree = ast.parse(Path(puzzles.goals.__file__).read_text())
     imported = {n.module for n in ast.walk(tree) if isinstance(n, ast.ImportFrom)}
     assert "puzzles.world" not in imported
+
+
+def test_tools_of_either_winding_place_and_fall_alike():
+    """A counter-clockwise tool is the same body as its clockwise twin (no negative mass)."""
+    spec = load_puzzle("Basic").spec
+    cw = spec.tools["obj1"]
+    ccw = {name: [part[::-1] for part in parts] for name, parts in spec.tools.items()}
+    flipped = Puzzle(spec.model_copy(update={"tools": ccw}), physics=VT_PHYSICS)
+    a, b = Puzzle(spec, physics=VT_PHYSICS).run(("obj1", 90, 400)), flipped.run(("obj1", 90, 400))
+    assert cw != ccw["obj1"] and a.status == b.status
+    assert np.allclose(a.positions, b.positions, atol=1e-6)

@@ -106,8 +106,13 @@ class RigidParts:
 
 def rigid_parts(polygons: Sequence[Sequence[Sequence[float]]]) -> RigidParts:
     r"""The body frame of convex ``polygons`` moving as one body, with the reference engine's
-    float operations (each part recentred on its centroid, then offset to the body's)."""
+    float operations (each part recentred on its centroid, then offset to the body's).
+
+    Parts are taken clockwise (the engine's positive area): a counter-clockwise part is
+    reversed first, so that either winding gives the same positive mass.
+    """
     polys = [[(float(x), float(y)) for x, y in p] for p in polygons]
+    polys = [v if signed_area(v) >= 0 else v[::-1] for v in polys]
     cents = [centroid(v) for v in polys]
     locals_ = [[(x - c[0], y - c[1]) for x, y in v] for v, c in zip(polys, cents, strict=True)]
     areas = [signed_area(v) for v in locals_]
