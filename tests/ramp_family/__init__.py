@@ -37,7 +37,7 @@ class Drop:
 
 
 def _ball(r: float, n: int = 12) -> list[list[float]]:
-    """A clockwise ``n``-gon of radius ``r`` (the engine's winding for positive areas)."""
+    """A regular ``n``-gon of radius ``r`` around the placement point."""
     return [[r * math.cos(-2 * math.pi * i / n), r * math.sin(-2 * math.pi * i / n)]
             for i in range(n)]
 
