@@ -12,7 +12,7 @@ import dataclasses
 from collections.abc import Mapping
 from typing import Any, TypeVar
 
-__all__ = ["flat_fields", "replace_flat"]
+__all__ = ["field_path", "flat_fields", "replace_flat"]
 
 C = TypeVar("C")
 
@@ -29,6 +29,17 @@ def flat_fields(config_type: type) -> dict[str, str]:
     return out
 
 
+def field_path(config_type: type, name: str) -> tuple[str, str] | None:
+    r"""``(section, field)`` that a field given by its own (or older, ``RENAMED``) name sets,
+    or ``None`` if no section has it."""
+    renamed = getattr(config_type, "RENAMED", {})
+    if name in renamed:
+        section, field = renamed[name].split(".")
+        return section, field
+    section = flat_fields(config_type).get(name)
+    return None if section is None else (section, name)
+
+
 def replace_flat(config: C, values: Mapping[str, Any]) -> C:
     r"""``config`` with fields set by name: section names take a section (or a dict of its
     fields), other names go to the section that holds them (:func:`flat_fields`).
@@ -36,19 +47,15 @@ def replace_flat(config: C, values: Mapping[str, Any]) -> C:
     Raises:
         ValueError: a name that no section has (the message lists the sections).
     """
-    where = flat_fields(type(config))
-    renamed = getattr(type(config), "RENAMED", {})
     sections: dict[str, dict[str, Any]] = {}
     top: dict[str, Any] = {}
     names = {f.name for f in dataclasses.fields(config)}
     for key, value in values.items():
-        if key in renamed:
-            section, field = renamed[key].split(".")
-            sections.setdefault(section, {})[field] = value
-        elif key in names:
+        path = field_path(type(config), key)
+        if key in names and path is None:
             top[key] = value
-        elif key in where:
-            sections.setdefault(where[key], {})[key] = value
+        elif path is not None:
+            sections.setdefault(path[0], {})[path[1]] = value
         else:
             raise ValueError(f"{type(config).__name__} has no field {key!r}; sections are "
                              f"{sorted(names)}")

@@ -46,22 +46,12 @@ def get_family(family: str | Family = DEFAULT_FAMILY) -> Family:
     Raises:
         BenchmarkError: unknown family, or one that cannot be imported.
     """
-    from puzzles.families import Family
     from puzzles.families import get_family as registered
 
-    if not isinstance(family, str) or ":" not in family:
-        try:
-            return registered(family)
-        except ValueError as err:
-            raise BenchmarkError(str(err)) from None
-    module, _, attr = family.partition(":")
     try:
-        found = getattr(importlib.import_module(module), attr)
-    except (ImportError, AttributeError) as err:
-        raise BenchmarkError(f"cannot import family {family!r}: {err}") from None
-    if not isinstance(found, Family):
-        raise BenchmarkError(f"{family!r} is not a puzzles.families.Family")
-    return found
+        return registered(family)
+    except ValueError as err:
+        raise BenchmarkError(str(err)) from None
 
 
 def family_max_attempts(family: str | Family = DEFAULT_FAMILY) -> int:

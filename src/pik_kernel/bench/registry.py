@@ -17,7 +17,7 @@ from pathlib import Path
 from typing import Any
 
 from pik_kernel.bench.errors import BenchmarkError
-from pik_kernel.configs import flat_fields
+from pik_kernel.configs import field_path
 
 AGENTS: dict[str, str | Callable[..., Any]] = {
     "random": "pik_kernel.agents.random_agent:RandomAgent",
@@ -93,21 +93,19 @@ def _nest_flat(base: Any, value: dict, where: str) -> dict:
     flat = {k: v for k, v in value.items() if k not in names}
     if not flat:
         return value
-    sections = flat_fields(type(base))
-    renamed = getattr(type(base), "RENAMED", {})
     out = {k: v for k, v in value.items() if k in names}
     moved = []
     for key, v in flat.items():
-        path = renamed.get(key) or (f"{sections[key]}.{key}" if key in sections else None)
+        path = field_path(type(base), key)
         if path is None:
             out[key] = v  # reported as unknown by the caller
             continue
-        section, name = path.split(".")
+        section, name = path
         out.setdefault(section, {})
         if not isinstance(out[section], dict):
             raise BenchmarkError(f"{where}: {key!r} and {section!r} both given")
         out[section][name] = v
-        moved.append(f"{key} -> {path}")
+        moved.append(f"{key} -> {section}.{name}")
     if moved:
         warnings.warn(f"{where}: flat config fields are deprecated; use sections "
                       f"({', '.join(moved)})", DeprecationWarning, stacklevel=4)

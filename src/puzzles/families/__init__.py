@@ -40,18 +40,33 @@ def register_family(family: Family, replace: bool = False) -> Family:
     return family
 
 
+def _import(spec: str) -> Family:
+    """The Family object ``"module:attribute"`` names (ValueError if it cannot be had)."""
+    module, _, attr = spec.partition(":")
+    try:
+        found = getattr(importlib.import_module(module), attr)
+    except (ImportError, AttributeError) as err:
+        raise ValueError(f"cannot import family {spec!r}: {err}") from None
+    if not isinstance(found, Family):
+        raise ValueError(f"{spec!r} is not a puzzles.families.Family")
+    return found
+
+
 def get_family(name: str | Family) -> Family:
-    r"""The family registered as ``name`` (a :class:`Family` is returned as it is).
+    r"""The family registered as ``name``, or the one ``"module:attribute"`` names (a
+    :class:`Family` is returned as it is).
 
     Raises:
-        ValueError: no such family (the message lists the registered ones).
+        ValueError: no such family (the message lists the registered ones), or one that cannot
+            be imported.
     """
     if isinstance(name, Family):
         return name
+    if ":" in name:
+        return _import(name)
     entry = FAMILIES.get(name)
     if entry is None:
         raise ValueError(f"unknown family {name!r}; families are: {', '.join(FAMILIES)}")
     if isinstance(entry, str):
-        module, _, attr = entry.partition(":")
-        entry = FAMILIES[name] = getattr(importlib.import_module(module), attr)
+        entry = FAMILIES[name] = _import(entry)
     return entry
