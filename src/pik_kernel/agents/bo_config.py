@@ -152,16 +152,18 @@ class EffectsConfig:
     r"""The effect model the Causal-PIK kernel compares actions by.
 
     Attributes:
-        model: the registered effect model (``"simulator"``: each candidate simulated in one
-            fixed noisy scene, an oracle stand-in for a learned predictor).
-        noise: the noise of that scene (``None``: the exact simulator); default SSUP's scene
-            noise with collision noise off, so that a run costs the same as an exact one.
+        model: the registered effect model: ``"learned"`` (default: the frozen dynamics
+            network, :class:`~pik_kernel.effects.network.NetworkEffects`) or ``"simulator"``
+            (each candidate simulated in one fixed noisy scene: the oracle).
+        noise: with ``"simulator"``, the noise of that scene (``None``: the exact simulator);
+            default SSUP's scene noise with collision noise off, so that a run costs the same
+            as an exact one. Unused by the network.
         params: the effect definition (threshold, window, horizon, scale, ...).
         options: further keyword arguments of the model's factory (e.g. a learned model's
             checkpoint); ``noise`` is passed to the simulator only.
     """
 
-    model: str = "simulator"
+    model: str = "learned"
     noise: NoiseParams | None = field(default_factory=_scene_noise_only)
     params: EffectParams = field(default_factory=EffectParams)
     options: dict[str, Any] = field(default_factory=dict)

@@ -42,7 +42,7 @@ from __future__ import annotations
 import contextlib
 import time
 from collections.abc import Iterator
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
@@ -350,7 +350,13 @@ class _Deliberation:
     def finish(self) -> None:
         s = self.state
         self.notes.append(f"mental rollouts: {s.mental_calls}" + (
-            f"; effect simulations: {s.effects.model.simulations}" if s.effects else ""))
+            _effects_note(s.effects.model) if s.effects else ""))
+
+
+def _effects_note(model: Any) -> str:
+    if hasattr(model, "simulations"):
+        return f"; effect simulations: {model.simulations}"
+    return f"; effect predictions: {getattr(model, 'predictions', 0)}"
 
 
 class CausalPIKAgent(BOAgent):
@@ -407,3 +413,10 @@ def paper_rbf(config: CausalPIKConfig | None = None) -> RBFBOAgent:
     r"""The RBF ablation with the paper's loop (:meth:`CausalPIKConfig.paper`) unless
     ``config``."""
     return RBFBOAgent(config if config is not None else CausalPIKConfig.paper())
+
+
+def oracle_causal_pik(config: CausalPIKConfig | None = None) -> CausalPIKAgent:
+    r"""Causal-PIK whose effects come from the simulator (one fixed noisy scene) instead of the
+    dynamics network: the oracle row. ``config``'s effect model is replaced."""
+    c = config if config is not None else CausalPIKConfig()
+    return CausalPIKAgent(replace(c, effects=replace(c.effects, model="simulator")))

@@ -10,6 +10,7 @@ Examples::
     pik-bench summary results/*.jsonl [--plots docs/img] [--markdown docs/results-table.md]
                       [--runs 25] [--first-seed 8]
     pik-bench agents
+    pik-bench train-dynamics [--family vt] [--epochs 30] [--seed 0] [--ship]
 
 ``vt`` appends one JSON line per finished run to ``--out`` and, started again, skips the runs
 already there (an interrupted benchmark resumes). Then it prints the summary table.
@@ -122,6 +123,50 @@ def run(
             _report(records, max_attempts, per_level, plots, None, family)
     except BenchmarkError as err:
         raise _fail(str(err)) from None
+
+
+@app.command("train-dynamics")
+def train_dynamics(
+    family: Annotated[str, typer.Option(help="Family whose training split is the data.")] = "vt",
+    out: Annotated[Path | None, typer.Option(
+        help="Training folder; started again, the run resumes from its checkpoint "
+             "(default $PIK_CACHE/dynamics/<family>/train-seed<seed>).")] = None,
+    cache: Annotated[Path | None, typer.Option(
+        help="Cache of generated rollouts (default $PIK_CACHE/dynamics/<family>; "
+             "PIK_CACHE defaults to ~/.cache/pik-kernel).")] = None,
+    epochs: Annotated[int, typer.Option(min=1, help="Passes over the data.")] = 30,
+    batch_size: Annotated[int, typer.Option(min=1, help="Actions per batch.")] = 256,
+    seed: Annotated[int, typer.Option(help="Seed of the weights and batch order.")] = 0,
+    actions: Annotated[int, typer.Option(min=10, help="Actions per training puzzle.")] = 300,
+    puzzles: Annotated[int | None, typer.Option(
+        min=2, help="Only the first N training puzzles (a smoke run).")] = None,
+    jobs: Annotated[int, typer.Option(help="Processes that generate data (-1 = all).")] = 2,
+    ship: Annotated[bool, typer.Option(
+        help="Copy the weights into the package (pik_kernel/data) with their checksum.")]
+        = False,
+    progress: Annotated[bool, typer.Option(help="Show progress bars.")] = True,
+) -> None:
+    r"""Train the dynamics network behind the default effect model (data generated first)."""
+    from dataclasses import replace
+
+    from pik_kernel.dynamics.data import DataConfig, default_cache
+    from pik_kernel.dynamics.train import TrainConfig, train_family
+
+    if jobs == 0:
+        raise _fail("--jobs must be a positive number of processes or -1 (all cores)")
+    out = out or default_cache(family) / f"train-seed{seed}"
+    try:
+        summary = train_family(family, out, cache, replace(DataConfig(), actions=actions),
+                               config=replace(TrainConfig(), epochs=epochs,
+                                              batch_size=batch_size, seed=seed),
+                               puzzles=puzzles, n_jobs=jobs, ship=ship, progress=progress)
+    except (ValueError, FileNotFoundError, KeyError) as err:
+        raise _fail(str(err)) from None
+    val = summary["validation"] or {}
+    _out.print(f"weights: {summary['weights']}\n"
+               f"validation box-centre error: {val.get('error_px', float('nan')):.1f} px over "
+               f"{summary['validation_actions']} held-out actions; "
+               f"{summary['train_actions']} training actions, {summary['seconds']:.0f} s")
 
 
 @app.command("summary")

@@ -23,6 +23,7 @@ AGENTS: dict[str, str | Callable[..., Any]] = {
     "random": "pik_kernel.agents.random_agent:RandomAgent",
     "ssup": "pik_kernel.agents.ssup:SSUPAgent",
     "causal-pik": "pik_kernel.agents.causal_pik:CausalPIKAgent",
+    "causal-pik-oracle": "pik_kernel.agents.causal_pik:oracle_causal_pik",
     "rbf": "pik_kernel.agents.causal_pik:RBFBOAgent",
     "causal-pik-paper": "pik_kernel.agents.causal_pik:paper_causal_pik",
     "rbf-paper": "pik_kernel.agents.causal_pik:paper_rbf",

@@ -8,6 +8,7 @@ shows it changed no behaviour by replaying the archives in ``docs/results/``.
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import warnings
 from collections.abc import Iterable, Mapping, Sequence
@@ -43,6 +44,16 @@ class Replay:
         return not self.differences
 
 
+def _pin_simulator_effects(agent: Any, record: Mapping[str, Any]) -> None:
+    r"""Records of format ``pik-bench/1`` were made when Causal-PIK's default effect model was
+    the simulator: an agent replaying one gets that model back (its config names none)."""
+    config = getattr(agent, "config", None)
+    if record.get("format", "pik-bench/1") != "pik-bench/1" or not hasattr(config, "effects"):
+        return
+    agent.config = dataclasses.replace(
+        config, effects=dataclasses.replace(config.effects, model="simulator"))
+
+
 def replay(record: Mapping[str, Any]) -> Replay:
     r"""Run an archived record's agent, level and seed again and compare the attempts.
 
@@ -57,6 +68,7 @@ def replay(record: Mapping[str, Any]) -> Replay:
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", DeprecationWarning)  # archives hold flat configs
         agent = make_agent(record["agent_key"], record.get("config") or None)
+    _pin_simulator_effects(agent, record)
     puzzle = load_level(record.get("puzzle_file") or record["puzzle"],
                         record.get("family", DEFAULT_FAMILY))
     episode = agent.solve(puzzle, record["max_attempts"], record["seed"])

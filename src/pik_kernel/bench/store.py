@@ -24,7 +24,7 @@ import numpy as np
 
 from pik_kernel.bench.errors import BenchmarkError, ResultsFileWarning
 
-RECORD_FORMAT = "pik-bench/1"
+RECORD_FORMAT = "pik-bench/2"
 LEGACY_ACTION_FIELDS = ("tool", "x", "y")
 
 

@@ -11,10 +11,13 @@ keyword options; it returns a :class:`~pik_kernel.effects.protocol.RolloutEffect
 model that can also read an executed action's effects off its real rollout). The model is plain:
 wrap it in :class:`~pik_kernel.effects.cache.CachedEffects` for use in a kernel.
 
-Registered: ``"simulator"`` (:class:`~pik_kernel.effects.simulator.SimulatorEffects`; options
-``noise``, ``max_time``, ``n_jobs``, ``parallel_min``). A learned dynamics network registers as
-``"learned"`` with the same call, e.g. ``EFFECT_MODELS["learned"] = LearnedEffects`` with
-``LearnedEffects(puzzle, space, params=..., seed=..., checkpoint=...)``.
+Registered:
+
+* ``"learned"`` (:class:`~pik_kernel.effects.network.NetworkEffects`, the default of
+  Causal-PIK): the frozen dynamics network; options ``weights`` (a family name for its
+  shipped weights, default ``"vt"``, or a ``weights.pt`` path) and ``chunk``;
+* ``"simulator"`` (:class:`~pik_kernel.effects.simulator.SimulatorEffects`, the oracle);
+  options ``noise``, ``max_time``, ``n_jobs``, ``parallel_min``.
 """
 
 from __future__ import annotations
@@ -31,7 +34,13 @@ __all__ = ["EFFECT_MODELS", "make_effect_model"]
 
 EffectFactory = Callable[..., RolloutEffects]
 
-EFFECT_MODELS: dict[str, EffectFactory] = {"simulator": SimulatorEffects}
+def _network(puzzle: Puzzle, space: TensorActionSpace, **kwargs: Any) -> RolloutEffects:
+    from pik_kernel.effects.network import NetworkEffects  # loads torch.nn and the weights
+
+    return NetworkEffects(puzzle, space, **kwargs)
+
+
+EFFECT_MODELS: dict[str, EffectFactory] = {"learned": _network, "simulator": SimulatorEffects}
 """Effect-model factories by name (see the module docstring for the call)."""
 
 
@@ -46,8 +55,8 @@ def make_effect_model(name: str, puzzle: Puzzle, space: TensorActionSpace,
         space: Its action space (decodes ``batch_shape x n x d`` rows into actions).
         params: The effect definition (default :class:`EffectParams`).
         seed: The episode seed (e.g. the simulator's fixed noisy scene).
-        **options: The model's own options (``"simulator"``: ``noise``, ``max_time``,
-            ``n_jobs``, ``parallel_min``).
+        **options: The model's own options (``"learned"``: ``weights``, ``chunk``;
+            ``"simulator"``: ``noise``, ``max_time``, ``n_jobs``, ``parallel_min``).
 
     Returns:
         The model, mapping ``batch_shape x n x d`` actions to ``batch_shape x n x D x s``

@@ -1,0 +1,100 @@
+r"""The dynamics network's shipped weights, checked against their checksum on load.
+
+A family's weights live inside the package as ``pik_kernel/data/dynamics-<family>.pt`` with the
+SHA-256 of the file in ``dynamics-<family>.pt.sha256``. They are made by one command from a
+fresh clone (it generates the cached training data first)::
+
+    pik-bench train-dynamics --family vt --ship
+
+(:data:`REPRODUCE`). A weights file of one's own (``weights.pt`` in a training folder) loads the
+same way by path; its checksum is checked when a ``.sha256`` file lies beside it.
+"""
+
+from __future__ import annotations
+
+import hashlib
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+import torch
+
+from pik_kernel.dynamics.network import DynamicsNetwork, NetworkConfig
+
+__all__ = ["REPRODUCE", "WeightsError", "load_network", "shipped_path", "write_checksum"]
+
+REPRODUCE = "pik-bench train-dynamics --family {family} --ship"
+"""The command that makes a family's shipped weights."""
+
+
+class WeightsError(ValueError):
+    """A weights file that is missing, corrupt, or not a dynamics network's."""
+
+
+def shipped_path(family: str) -> Path:
+    r"""Where the package keeps ``family``'s weights (the file may not exist)."""
+    return Path(str(resources.files("pik_kernel") / "data" / f"dynamics-{family}.pt"))
+
+
+def sha256(path: Path) -> str:
+    r"""The SHA-256 hex digest of a file."""
+    h = hashlib.sha256()
+    with open(path, "rb") as f:
+        for chunk in iter(lambda: f.read(1 << 20), b""):
+            h.update(chunk)
+    return h.hexdigest()
+
+
+def write_checksum(path: Path) -> Path:
+    r"""Write ``<path>.sha256`` (the digest and the file name) and return its path."""
+    out = path.with_name(path.name + ".sha256")
+    out.write_text(f"{sha256(path)}  {path.name}\n")
+    return out
+
+
+def _check(path: Path, required: bool) -> None:
+    sums = path.with_name(path.name + ".sha256")
+    if not sums.exists():
+        if required:
+            raise WeightsError(f"{sums}: checksum file missing; rebuild the weights with "
+                               f"`{REPRODUCE.format(family=path.stem.split('-', 1)[-1])}`")
+        return
+    expected = sums.read_text().split()[0] if sums.read_text().strip() else ""
+    actual = sha256(path)
+    if actual != expected:
+        raise WeightsError(f"{path}: checksum mismatch (file {actual[:12]}..., expected "
+                           f"{expected[:12]}...); the file is corrupt or was replaced")
+
+
+def load_network(source: str | Path, dtype: torch.dtype = torch.float32
+                 ) -> tuple[DynamicsNetwork, dict[str, Any]]:
+    r"""A frozen network from a family's shipped weights or a weights file.
+
+    Args:
+        source: a family name (``"vt"``: the shipped weights) or a path to a ``weights.pt``.
+        dtype: the network's floating dtype.
+
+    Returns:
+        ``(network, info)``: the network in eval mode with no parameter requiring grad, and the
+        file's ``meta`` and ``summary``.
+
+    Raises:
+        WeightsError: the file is missing, fails its checksum, or is not a network's weights.
+    """
+    shipped = not (isinstance(source, Path) or str(source).endswith(".pt"))
+    path = shipped_path(str(source)) if shipped else Path(source)
+    if not path.is_file():
+        hint = (f"; build them with `{REPRODUCE.format(family=source)}`" if shipped else "")
+        raise WeightsError(f"{path}: dynamics weights not found{hint}")
+    _check(path, required=shipped)
+    try:
+        blob = torch.load(path, map_location="cpu", weights_only=True)
+        net = DynamicsNetwork(NetworkConfig(**blob["network"]))
+        net.load_state_dict(blob["model"])
+    except Exception as err:  # torch raises many kinds for a file that is not ours
+        raise WeightsError(f"{path}: not a dynamics network's weights ({err})") from None
+    net = net.to(dtype).eval()
+    for p in net.parameters():
+        p.requires_grad_(False)
+    return net, {"meta": blob.get("meta", {}), "summary": blob.get("summary", {}),
+                 "path": str(path)}

@@ -1,0 +1,214 @@
+r"""Causal effects foreseen by the frozen dynamics network: the package's default effect model.
+
+:class:`NetworkEffects` maps a puzzle's encoded actions to effects without simulating them: the
+:class:`~pik_kernel.dynamics.network.DynamicsNetwork` predicts, in one batched forward pass,
+the box-centre trajectories of every dynamic object and of the placed body, and
+:func:`effects_from_tracks` reduces them to effects by the very definition
+:func:`~pik_kernel.effects.simulator.effects_from_rollout` applies to a simulated rollout
+(closest approach within ``threshold`` and ``horizon``, average velocity over ``window``,
+``min_change``, box centres). An executed action's effects are read off its real rollout with
+that same definition (:meth:`NetworkEffects.effects_of_rollout`).
+
+The network is frozen: eval mode, no parameter requires grad, so fitting a GP whose kernel
+wraps it never changes it.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+import torch
+from torch import Tensor, nn
+
+from pik_kernel.action_space import TensorActionSpace
+from pik_kernel.dynamics.network import UNIT, DynamicsNetwork
+from pik_kernel.dynamics.scene import SceneBank, ToolShape, puzzle_scene, tool_shape
+from pik_kernel.dynamics.weights import load_network
+from pik_kernel.effects.simulator import EffectParams, scaled_effects
+from puzzles import Puzzle
+
+__all__ = ["NetworkEffects", "effects_from_tracks"]
+
+
+def effects_from_tracks(objects: Tensor, tool: Tensor, step: float, params: EffectParams,
+                        angles: Tensor | None = None) -> Tensor:
+    r"""Scaled effects from box-centre tracks, as :func:`~pik_kernel.effects.simulator.
+    scaled_effects` computes them from a rollout.
+
+    Args:
+        objects: ``B x T x D x 2`` box centres of the dynamic objects at steps ``0 .. T-1``.
+        tool: ``B x T x 2`` box centres of the placed body.
+        step: seconds between steps.
+        params: the effect definition.
+        angles: ``B x T x D`` angles, needed for ``params.state == "velocity+spin"``.
+
+    Returns:
+        ``B x D x s`` effects, divided by ``params.scale`` (and a spin by ``spin_scale``).
+    """
+    p = params
+    B, T, D, _ = objects.shape
+    times = torch.arange(T, dtype=torch.float64) * step
+    last = T if p.horizon is None else int(torch.searchsorted(
+        times, torch.tensor([p.horizon + 1e-9], dtype=torch.float64), right=True))
+    dist = (objects[:, :max(last, 1)] - tool[:, :max(last, 1), None]).norm(dim=-1)  # B x T' x D
+    closest, at = dist.min(dim=1)  # first minimum: the earliest closest approach
+    close = closest < p.threshold
+    big = torch.full_like(at, T)
+    t0 = torch.where(close, at, big).amin(dim=1)
+    t0 = torch.where(close.any(dim=1), t0, torch.zeros_like(t0))  # B
+    t1 = (t0 + int(round(p.window / step))).clamp(max=T - 1)
+    rows = torch.arange(B)
+    change = objects[rows, t1] - objects[rows, t0]  # B x D x 2
+    moved = change.norm(dim=-1) >= p.min_change
+    out = torch.where(moved[..., None], change / p.window, torch.zeros_like(change)) / p.scale
+    if p.state == "velocity+spin":
+        if angles is None:
+            raise ValueError("the 'velocity+spin' effects need angles")
+        turn = angles[rows, t1] - angles[rows, t0]
+        spin = torch.where(turn.abs() >= p.min_rotation, turn / p.window, torch.zeros_like(turn))
+        out = torch.cat([out, (spin / p.spin_scale)[..., None]], -1)
+    return out
+
+
+def _box_centre(points: np.ndarray, pads: np.ndarray) -> np.ndarray:
+    lo = (points - pads[:, None]).min(0)
+    hi = (points + pads[:, None]).max(0)
+    return (lo + hi) / 2.0
+
+
+class NetworkEffects(nn.Module):
+    r"""An effect model that foresees effects with a frozen learned dynamics network.
+
+    Implements :class:`~pik_kernel.effects.protocol.RolloutEffects`: it maps
+    ``batch_shape x n x d`` encoded actions to ``batch_shape x n x D x s`` effects (``D`` the
+    puzzle's dynamic objects, ``s = params.effect_dim``), scaled as
+    :class:`~pik_kernel.effects.simulator.SimulatorEffects` scales them. Illegal actions (the
+    action space's geometric rule; nothing is simulated) have zero effects. Rows are processed
+    in chunks of ``chunk``; no gradient reaches the network's weights.
+
+    Caveat: the network predicts exact (noise-free) dynamics from the scene as it starts; its
+    effects are its best single guess, not an average over possible futures.
+
+    Args:
+        puzzle: the puzzle.
+        space: its action space (default :class:`~pik_kernel.action_space.TensorActionSpace`).
+        params: the effect definition (default :class:`EffectParams`); its ``horizon + window``
+            must fit in the network's predicted steps.
+        seed: unused (the prediction is deterministic); accepted for the registry's call.
+        network: the frozen network (default: the shipped weights of ``weights``).
+        weights: a family name (its shipped weights) or a ``weights.pt`` path.
+        chunk: rows per forward pass.
+    """
+
+    def __init__(self, puzzle: Puzzle, space: TensorActionSpace | None = None,
+                 params: EffectParams | None = None, seed: int = 0,
+                 network: DynamicsNetwork | None = None, weights: str = "vt",
+                 chunk: int = 1024) -> None:
+        super().__init__()
+        if network is None:
+            network, _ = load_network(weights)
+        self.network = network.eval()
+        for w in self.network.parameters():
+            w.requires_grad_(False)
+        self.puzzle = puzzle
+        self.space = space if space is not None else TensorActionSpace(puzzle)
+        self.params = params if params is not None else EffectParams()
+        self.objects = list(puzzle.dynamic_objects())
+        self.num_objects = len(self.objects)
+        if self.num_objects == 0:
+            raise ValueError(f"puzzle {puzzle.name!r} has no dynamic objects")
+        self.step = float(puzzle.clock_step)
+        need = self.params.sim_time if self.params.sim_time is not None else puzzle.max_time
+        steps = network.config.steps
+        if need > steps * self.step + 1e-9:
+            raise ValueError(f"the effects need {need:g} s but the network predicts "
+                             f"{steps} steps of {self.step:g} s")
+        self.chunk = int(chunk)
+        scene = puzzle_scene(puzzle)
+        self.bank = SceneBank([scene], dtype=next(network.parameters()).dtype)
+        self._start = torch.tensor(np.array([_box_centre(p, r) for p, r in
+                                             zip(scene.points, scene.pads)]) + scene.centre,
+                                   dtype=torch.float64)  # D x 2 box centres at t = 0
+        self._shapes: dict[int, ToolShape] = {}
+        self.predictions = 0
+
+    @property
+    def effect_dim(self) -> int:
+        r"""``s``, from the effect definition."""
+        return self.params.effect_dim
+
+    def extra_repr(self) -> str:
+        return f"{self.puzzle.name!r}, D={self.num_objects}, s={self.effect_dim}"
+
+    def _shape(self, parts) -> ToolShape:
+        key = id(parts)
+        if key not in self._shapes:
+            self._shapes[key] = tool_shape(parts)
+        return self._shapes[key]
+
+    @torch.no_grad()
+    def trajectories(self, actions: Sequence[Any]) -> tuple[Tensor, Tensor, Tensor]:
+        r"""Predicted tracks of decoded (legal) actions.
+
+        Returns:
+            ``(objects, tool, angles)``: ``m x T x D x 2`` and ``m x T x 2`` box centres (px)
+            and ``m x T x D`` angles, at steps ``0 .. steps`` (float64).
+        """
+        m, D = len(actions), self.num_objects
+        placements = [self.space.placement(a) for a in actions]
+        shapes = [self._shape(p.parts) for p in placements]
+        xy = torch.tensor([(p.x, p.y) for p in placements], dtype=torch.float64).reshape(m, 2)
+        g = self.bank.graph(torch.zeros(m, dtype=torch.long), shapes, xy)
+        pred = self.network(g).double()  # m x N x steps x 3
+        self.predictions += m
+        zero = torch.zeros(m, g.centre.shape[1], 1, 3, dtype=torch.float64)
+        pred = torch.cat([zero, pred], 2)  # step 0: no displacement
+        start_tool = torch.tensor(np.array([_box_centre(s.points, s.pads) + s.offset
+                                            for s in shapes]), dtype=torch.float64) + xy
+        objects = self._start[None, None] + pred[:, :D, :, :2].transpose(1, 2) * UNIT
+        tool = start_tool[:, None] + pred[:, -1, :, :2] * UNIT
+        angles = pred[:, :D, :, 2].transpose(1, 2)
+        return objects, tool, angles
+
+    def effects_of(self, actions: Sequence[Any]) -> np.ndarray:
+        r"""``m x D x s`` scaled effects of decoded actions (zeros for illegal ones)."""
+        out = np.zeros((len(actions), self.num_objects, self.effect_dim))
+        legal = np.flatnonzero(self.space.legal_mask(actions)) if len(actions) else []
+        for start in range(0, len(legal), self.chunk):
+            idx = legal[start:start + self.chunk]
+            obj, tool, ang = self.trajectories([actions[i] for i in idx])
+            out[idx] = effects_from_tracks(obj, tool, self.step, self.params, ang).numpy()
+        return out
+
+    def effects_of_rollout(self, rollout: Any) -> Tensor:
+        r"""The ``D x s`` scaled effects of a real rollout (float64), by the same definition."""
+        return torch.from_numpy(scaled_effects(rollout, self.objects, self.params))
+
+    def forward(self, X: Tensor) -> Tensor:
+        r"""Effects of encoded actions.
+
+        Args:
+            X: ``batch_shape x n x d`` encoded actions.
+
+        Returns:
+            ``batch_shape x n x D x s`` scaled effects (dtype and device of ``X``).
+        """
+        shape = X.shape[:-1] + torch.Size([self.num_objects, self.effect_dim])
+        flat = X.detach().reshape(-1, X.shape[-1]).cpu().double()
+        if not len(flat):
+            return X.new_zeros(shape)
+        out = self.effects_of(self.space.decode(flat))
+        return torch.from_numpy(out).to(dtype=X.dtype, device=X.device).reshape(shape)
+
+    @classmethod
+    def pretrained(cls, family: str, puzzle: Puzzle, **kwargs: Any) -> NetworkEffects:
+        r"""The effect model of ``puzzle`` with ``family``'s shipped weights (checksum checked).
+
+        Example:
+            >>> from puzzles.families import get_family
+            >>> basic = get_family("vt").load_puzzle("Basic")
+            >>> effects = NetworkEffects.pretrained("vt", basic)
+        """
+        return cls(puzzle, weights=family, **kwargs)
