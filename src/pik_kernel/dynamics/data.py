@@ -209,13 +209,14 @@ class _Generator:
             np.arange(self.steps) * self.puzzle.clock_step)
 
 
-def generate_puzzle(puzzle: Puzzle, config: DataConfig = DataConfig(), seed: int = 0) -> PuzzleData:
+def generate_puzzle(puzzle: Puzzle, config: DataConfig | None = None, seed: int = 0
+                    ) -> PuzzleData:
     r"""Draw and simulate the training actions of one puzzle (see the module docstring).
 
     The no-action rollout is deterministic, so it is simulated once and stored ``n_none``
     times (the paper's share of the data).
     """
-    return _Generator(puzzle, config, seed).run()
+    return _Generator(puzzle, config or DataConfig(), seed).run()
 
 
 def _file(cache: Path, name: str) -> Path:
@@ -247,7 +248,7 @@ def _make(family: str, name: str, index: int, config: DataConfig, cache: Path) -
     return name
 
 
-def generate(family: str, names: Sequence[str], cache: Path, config: DataConfig = DataConfig(),
+def generate(family: str, names: Sequence[str], cache: Path, config: DataConfig | None = None,
              n_jobs: int = 1, progress: bool = True) -> list[Path]:
     r"""Make the cached data of every puzzle in ``names`` that is missing or stale.
 
@@ -265,6 +266,7 @@ def generate(family: str, names: Sequence[str], cache: Path, config: DataConfig 
     from joblib import Parallel, delayed
     from rich.progress import Progress
 
+    config = config or DataConfig()
     cache.mkdir(parents=True, exist_ok=True)
     todo = [(i, n) for i, n in enumerate(names)
             if load_puzzle_data(_file(cache, n), config) is None]

@@ -166,7 +166,7 @@ def _save(obj: dict, path: Path) -> None:
 
 
 def train(train_set: TrainingSet, val_set: TrainingSet, out: Path,
-          network: NetworkConfig = NetworkConfig(), config: TrainConfig = TrainConfig(),
+          network: NetworkConfig | None = None, config: TrainConfig | None = None,
           meta: dict | None = None, progress: bool = True,
           stop_after: int | None = None) -> dict | None:
     r"""Train (or resume training) and write the best weights to ``out / "weights.pt"``.
@@ -174,8 +174,8 @@ def train(train_set: TrainingSet, val_set: TrainingSet, out: Path,
     Args:
         train_set, val_set: from :func:`load_training_set`.
         out: folder of ``checkpoint.pt``, ``weights.pt`` and ``log.jsonl``.
-        network: the network's sizes (a resumed run keeps the checkpoint's).
-        config: the optimisation.
+        network: the network's sizes (default :class:`NetworkConfig`).
+        config: the optimisation (default :class:`TrainConfig`).
         meta: stored with the weights (family, puzzles, data settings, ...).
         progress: show a progress bar.
         stop_after: return after this many batches, leaving the checkpoint as a killed run
@@ -187,6 +187,8 @@ def train(train_set: TrainingSet, val_set: TrainingSet, out: Path,
     """
     from rich.progress import Progress
 
+    network = network or NetworkConfig()
+    config = config or TrainConfig()
     torch.set_num_threads(config.threads)
     out.mkdir(parents=True, exist_ok=True)
     ckpt_path = out / "checkpoint.pt"
@@ -259,8 +261,8 @@ def train(train_set: TrainingSet, val_set: TrainingSet, out: Path,
 
 
 def train_family(family: str, out: Path, cache: Path | None = None,
-                 data_config: DataConfig = DataConfig(), network: NetworkConfig = NetworkConfig(),
-                 config: TrainConfig = TrainConfig(), puzzles: int | None = None,
+                 data_config: DataConfig | None = None, network: NetworkConfig | None = None,
+                 config: TrainConfig | None = None, puzzles: int | None = None,
                  n_jobs: int = 2, ship: bool = False, progress: bool = True) -> dict:
     r"""Generate (or reuse) the cached data of ``family``'s training split, train, and
     optionally ship the weights into the package.
@@ -283,6 +285,7 @@ def train_family(family: str, out: Path, cache: Path | None = None,
     from pik_kernel.dynamics.data import default_cache, generate
     from pik_kernel.dynamics.weights import shipped_path, write_checksum
 
+    data_config = data_config or DataConfig()
     fam = get_family(family)
     names = fam.puzzle_names(fam.splits[1] if len(fam.splits) > 1 else fam.splits[0])
     if len(fam.splits) < 2:
