@@ -215,3 +215,25 @@ def test_train_dynamics_command_smoke(tmp_path, monkeypatch):
     assert res.exit_code == 0, res.output
     assert "validation box-centre error" in res.output
     assert (tmp_path / "dynamics" / "vt" / "train-seed0" / "weights.pt").is_file()
+
+
+def test_refresh_draws_fresh_candidates_before_each_later_attempt(monkeypatch):
+    from pik_kernel.agents import CausalPIKAgent, CausalPIKConfig
+    from pik_kernel.agents.causal_pik import BOAgent
+
+    skips = []
+    original = BOAgent._new_candidates
+
+    def spy(self, state, seed, rng, skip=0):
+        skips.append(skip)
+        return original(self, state, seed, rng, skip)
+
+    monkeypatch.setattr(BOAgent, "_new_candidates", spy)
+    config = CausalPIKConfig.of(refresh=True, num_candidates=16, prior_candidates=4,
+                                first_mental_rounds=None, act_threshold=float("inf"))
+    episode = CausalPIKAgent(config).solve(load_puzzle("Chaining"), max_attempts=3, seed=0)
+    assert skips[:len(episode.attempts)] == [16 * k for k in range(len(episode.attempts))]
+    skips.clear()
+    CausalPIKAgent(CausalPIKConfig.of(num_candidates=16, prior_candidates=4)).solve(
+        load_puzzle("Chaining"), max_attempts=3, seed=0)
+    assert skips == [0]

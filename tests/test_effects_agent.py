@@ -26,6 +26,7 @@ from pik_kernel.effects import (
     placed_index,
     scaled_effects,
 )
+from pik_kernel.effects.network import NetworkEffects
 from pik_kernel.effects.protocol import EffectModel, RolloutEffects
 from pik_kernel.kernels import PhysicsInformedKernel
 from puzzles import Action, Rollout
@@ -231,9 +232,23 @@ def test_registry_builds_models_by_name(basic):
                               seed=3, max_time=5.0)
     assert isinstance(model, SimulatorEffects) and isinstance(model, RolloutEffects)
     assert (model.seed, model.max_time, model.params.scale) == (3, 5.0, 10.0)
-    assert set(EFFECT_MODELS) == {"simulator"}
-    with pytest.raises(ValueError, match="unknown effect model 'learned'; known: simulator"):
-        make_effect_model("learned", basic, space)
+    assert set(EFFECT_MODELS) == {"learned", "simulator"}
+    learned = make_effect_model("learned", basic, space, params=EffectParams(scale=10.0))
+    assert isinstance(learned, NetworkEffects) and isinstance(learned, RolloutEffects)
+    assert learned.params.scale == 10.0
+    with pytest.raises(ValueError, match="unknown effect model 'oracle'; known: learned, "
+                                         "simulator"):
+        make_effect_model("oracle", basic, space)
+
+
+def test_causal_pik_defaults_to_the_network_and_the_oracle_to_the_simulator():
+    from pik_kernel.bench import agent_factory, build_agent
+
+    assert CausalPIKConfig().effects.model == "learned"
+    assert CausalPIKConfig.paper().effects.model == "learned"
+    oracle = build_agent(agent_factory("causal-pik-oracle"))
+    assert oracle.config.effects.model == "simulator"
+    assert oracle.config.effects.noise == CausalPIKConfig().effects.noise
 
 
 def test_spin_effects_through_the_kernel(basic):

@@ -49,6 +49,9 @@ class CandidateConfig:
             dropped; 0 drops them.
         prior_candidates: candidates drawn from ``prior`` in addition to the Sobol points, so
             that the acquisition also sees many actions where the prior says useful ones are.
+        refresh: draw new candidates (the next Sobol points of the same sequence and new
+            prior samples) before every attempt after the first, instead of keeping the first
+            attempt's all episode; cheap with the network's effects.
         prior: the action prior (SSUP's :class:`~puzzles.families.vt.priors.ObjectPrior` for
             tool placements, or :class:`~puzzles.actions.UniformPrior`); an object prior on a
             space it cannot sample falls back to the uniform one.
@@ -59,6 +62,7 @@ class CandidateConfig:
     num_candidates: int = 250
     snap: float = 60.0
     prior_candidates: int = 250
+    refresh: bool = False
     prior: ObjectPrior | UniformPrior = field(default_factory=_default_prior)
 
     def __post_init__(self) -> None:

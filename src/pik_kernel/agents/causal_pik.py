@@ -99,6 +99,7 @@ class _State:
     rounds: int = 0  # rounds of mental simulation so far
     hyper: dict[str, Tensor] = field(default_factory=dict)
     timings: dict[str, float] = field(default_factory=dict)
+    seed: int = 0
 
     def tick(self, phase: str, start: float) -> float:
         now = time.perf_counter()
@@ -187,9 +188,11 @@ class BOAgent(BaseAgent):
                 state.prior_scores.append(self._mental_score(
                     state, a, list(range(c.prior_samples))))
 
-    def _new_candidates(self, state: _State, seed: int, rng: np.random.Generator) -> None:
+    def _new_candidates(self, state: _State, seed: int, rng: np.random.Generator,
+                        skip: int = 0) -> None:
         c = self.config.candidates
-        actions, X = state.space.sobol_candidates(c.num_candidates, seed=seed, snap=c.snap)
+        actions, X = state.space.sobol_candidates(c.num_candidates, seed=seed, snap=c.snap,
+                                                  skip=skip)
         if c.prior_candidates:
             extra = state.prior.sample_batch(state.puzzle, c.prior_candidates, rng)
             actions = actions + extra
@@ -307,7 +310,7 @@ class BOAgent(BaseAgent):
             prior = UniformPrior()
         state = _State(puzzle, space, c.mental.simulator(puzzle, seed), effects, prior,
                        torch.zeros(0, space.dim, dtype=space.dtype),
-                       torch.zeros(0, 1, dtype=space.dtype))
+                       torch.zeros(0, 1, dtype=space.dtype), seed=seed)
         cc = c.candidates
         actions = prior.sample_many(puzzle, cc.num_prior, rng)
         scores = [self._mental_score(state, a, list(range(cc.prior_samples))) for a in actions]
@@ -330,6 +333,9 @@ class _Deliberation:
 
     def decide(self, attempt: int) -> Any:
         s = self.state
+        cc = self.agent.config.candidates
+        if cc.refresh and attempt > 1:  # fresh Sobol points further along the same sequence
+            self.agent._new_candidates(s, s.seed, self.rng, skip=(attempt - 1) * cc.num_candidates)
         action = self.agent._decide(s, attempt, self.rng, self.notes)
         self.notes.append(f"attempt {attempt}: " + ", ".join(
             f"{k} {v:.3f} s" for k, v in s.timings.items()))

@@ -134,7 +134,7 @@ def train_dynamics(
     cache: Annotated[Path | None, typer.Option(
         help="Cache of generated rollouts (default $PIK_CACHE/dynamics/<family>; "
              "PIK_CACHE defaults to ~/.cache/pik-kernel).")] = None,
-    epochs: Annotated[int, typer.Option(min=1, help="Passes over the data.")] = 30,
+    epochs: Annotated[int, typer.Option(min=1, help="Passes over the data.")] = 40,
     batch_size: Annotated[int, typer.Option(min=1, help="Actions per batch.")] = 256,
     seed: Annotated[int, typer.Option(help="Seed of the weights and batch order.")] = 0,
     actions: Annotated[int, typer.Option(min=10, help="Actions per training puzzle.")] = 300,

@@ -3,7 +3,7 @@ r"""Training the dynamics network on a family's training puzzles, resumably.
 :func:`train` fits :class:`~pik_kernel.dynamics.network.DynamicsNetwork` to the cached rollouts
 of :mod:`~pik_kernel.dynamics.data` by mean squared error on every body's predicted
 trajectory. A held-out set of training puzzles (:func:`validation_split`: one variation of each
-level) measures progress; the weights with the lowest validation error are kept.
+level) measures progress; the weights with the lowest validation box-centre error are kept.
 
 A checkpoint (model, optimiser, schedule, position in the epoch, best weights so far) is
 written atomically every ``checkpoint_every`` batches and at each epoch's end; a run started
@@ -45,11 +45,11 @@ class TrainConfig:
         threads: torch CPU threads.
     """
 
-    epochs: int = 30
+    epochs: int = 40
     batch_size: int = 256
     lr: float = 1e-3
     weight_decay: float = 1e-5
-    angle_weight: float = 0.1
+    angle_weight: float = 0.01
     seed: int = 0
     checkpoint_every: int = 100
     threads: int = 2
@@ -102,15 +102,36 @@ class TrainingSet:
                 self.tools.append(shapes[key])
                 xy.append((p.x, p.y))
         self.xy = torch.tensor(xy, dtype=bank.dtype).reshape(-1, 2)
+        self._objects = torch.tensor(sizes)
+        self._segments = torch.tensor([len(s.segments) for s in bank.scenes])
 
     def __len__(self) -> int:
         return len(self.puzzle)
 
     def batch(self, idx: torch.Tensor):
-        r"""The graph, targets and masks of rows ``idx``."""
-        g = self.bank.graph(self.puzzle[idx], [self.tools[i] for i in idx.tolist()],
-                            self.xy[idx])
-        return g, self.target[idx], self.mask[idx]
+        r"""The graph, targets and masks of rows ``idx``, padded only as far as their own
+        puzzles need (the placed body stays the last node)."""
+        puzzles = self.puzzle[idx]
+        g = self.bank.graph(puzzles, [self.tools[i] for i in idx.tolist()], self.xy[idx])
+        d = int(self._objects[puzzles].max())
+        s = max(int(self._segments[puzzles].max()), 1)
+        keep = torch.tensor([*range(d), self.bank.N - 1])
+        g = g._replace(**{k: getattr(g, k)[:, keep] for k in
+                          ("centre", "points", "pads", "props", "mask")},
+                       **{k: getattr(g, k)[:, :s] for k in ("segments", "seg_props", "seg_mask")})
+        return g, self.target[idx][:, keep], self.mask[idx][:, keep]
+
+    def batches(self, batch_size: int, generator: torch.Generator) -> list[torch.Tensor]:
+        r"""One epoch's batches: shuffled, then sorted by puzzle size within groups of 32
+        batches so that a batch pads little, then the batches shuffled."""
+        order = torch.randperm(len(self), generator=generator)
+        group = 32 * batch_size
+        out = []
+        for start in range(0, len(order), group):
+            chunk = order[start:start + group]
+            chunk = chunk[torch.argsort(self._objects[self.puzzle[chunk]], stable=True)]
+            out += list(chunk.split(batch_size))
+        return [out[i] for i in torch.randperm(len(out), generator=generator)]
 
 
 def load_training_set(family: str, names: Sequence[str], cache: Path,
@@ -144,7 +165,8 @@ def trajectory_loss(pred: torch.Tensor, target: torch.Tensor, mask: torch.Tensor
 
 
 @torch.no_grad()
-def evaluate(model: DynamicsNetwork, data: TrainingSet, batch_size: int = 512) -> dict:
+def evaluate(model: DynamicsNetwork, data: TrainingSet, angle_weight: float = 0.01,
+             batch_size: int = 512) -> dict:
     r"""Validation loss and mean box-centre error (px) over real bodies and steps."""
     model.eval()
     sq = px = count = 0.0
@@ -152,7 +174,7 @@ def evaluate(model: DynamicsNetwork, data: TrainingSet, batch_size: int = 512) -
         g, t, m = data.batch(torch.arange(start, min(start + batch_size, len(data))))
         p = model(g)
         w = m[..., None].to(p.dtype)
-        sq += float(trajectory_loss(p, t, m, 1.0) * (w.sum() * p.shape[2]))
+        sq += float(trajectory_loss(p, t, m, angle_weight) * (w.sum() * p.shape[2]))
         px += float(((p[..., :2] - t[..., :2]).norm(dim=-1) * w).sum()) * UNIT
         count += float(w.sum()) * p.shape[2]
     model.train()
@@ -220,12 +242,10 @@ def train(train_set: TrainingSet, val_set: TrainingSet, out: Path,
         task = bar.add_task("training", total=config.epochs * per_epoch,
                             completed=state["epoch"] * per_epoch + state["step"])
         while state["epoch"] < config.epochs:
-            order = torch.randperm(len(train_set),
-                                   generator=torch.Generator().manual_seed(
-                                       config.seed * 1000 + state["epoch"]))
-            while state["step"] < per_epoch:
-                s = state["step"]
-                g, t, m = train_set.batch(order[s * config.batch_size:(s + 1) * config.batch_size])
+            batches = train_set.batches(config.batch_size, torch.Generator().manual_seed(
+                config.seed * 1000 + state["epoch"]))
+            while state["step"] < len(batches):
+                g, t, m = train_set.batch(batches[state["step"]])
                 loss = trajectory_loss(model(g), t, m, config.angle_weight)
                 opt.zero_grad()
                 loss.backward()
@@ -241,9 +261,9 @@ def train(train_set: TrainingSet, val_set: TrainingSet, out: Path,
                 done += 1
                 if stop_after is not None and done >= stop_after:
                     return None
-            val = evaluate(model, val_set)
-            if val["loss"] < state["best"]:
-                state["best"] = val["loss"]
+            val = evaluate(model, val_set, config.angle_weight)
+            if val["error_px"] < state["best"]:
+                state["best"] = val["error_px"]
                 state["best_model"] = {k: v.clone() for k, v in model.state_dict().items()}
                 state["best_val"] = val
             with open(out / "log.jsonl", "a") as f:

@@ -10,12 +10,16 @@ One idea per module:
 * :mod:`~pik_kernel.effects.simulator`: the Causal-PIK effect definition (:class:`EffectParams`,
   :func:`event_step`, :func:`effects_from_rollout`) and :class:`SimulatorEffects`, the oracle
   model that simulates every action;
-* :mod:`~pik_kernel.effects.registry`: models by name (:func:`make_effect_model`).
+* :mod:`~pik_kernel.effects.network`: :class:`NetworkEffects`, the default model: effects
+  foreseen by the frozen dynamics network (:mod:`pik_kernel.dynamics`), by the same definition
+  (:func:`effects_from_tracks`);
+* :mod:`~pik_kernel.effects.registry`: models by name (:func:`make_effect_model`:
+  ``"learned"``, ``"simulator"``).
 
 An agent builds and uses one as::
 
-    effects = CachedEffects(make_effect_model("simulator", puzzle, space, params=params,
-                                              seed=seed, noise=noise))
+    effects = CachedEffects(make_effect_model("learned", puzzle, space, params=params,
+                                              seed=seed))
     effects.prefetch(candidates_X)                                  # n x d
     kernel = PhysicsInformedKernel(effects)
     effects.override(x, effects.model.effects_of_rollout(rollout))  # an executed action
@@ -31,6 +35,7 @@ _EXPORTS = {
     **dict.fromkeys(("EffectModel", "FunctionEffects", "LookupEffects", "RolloutEffects",
                      "check_effects_shape", "freeze_module"), "protocol"),
     **dict.fromkeys(("EFFECT_MODELS", "make_effect_model"), "registry"),
+    **dict.fromkeys(("NetworkEffects", "effects_from_tracks"), "network"),
     **dict.fromkeys(("STATES", "EffectParams", "SimulatorEffects",
                      "effects_from_rollout", "event_step", "placed_index", "scaled_effects"),
                     "simulator"),
