@@ -487,14 +487,23 @@ def test_bad_effect_shapes_are_reported():
         PhysicsInformedKernel(bad)(torch.randn(3, 2)).to_dense()
 
 
-def test_effects_are_detached_unless_asked():
+def test_effects_are_detached_unless_differentiable_or_asked():
     x = torch.randn(5, 2, requires_grad=True)
-    module = LinearEffects()
-    K = PhysicsInformedKernel(module)(x).to_dense()
+    with pytest.raises(RuntimeError, match="optimize_acqf_discrete"):
+        PhysicsInformedKernel(LinearEffects())(x).to_dense()  # not declared differentiable
+    K = PhysicsInformedKernel(LinearEffects(), detach_effects=True)(x).to_dense()
     assert torch.autograd.grad(K.sum(), x, allow_unused=True)[0] is None
-    K = PhysicsInformedKernel(LinearEffects(), detach_effects=False)(x).to_dense()
-    (grad,) = torch.autograd.grad(K.sum(), x)
-    assert torch.isfinite(grad).all() and grad.abs().sum() > 0
+    with torch.no_grad():
+        PhysicsInformedKernel(LinearEffects())(x).to_dense()  # no gradient wanted: fine
+    for kernel in (PhysicsInformedKernel(LinearEffects(), detach_effects=False),
+                   PhysicsInformedKernel(_declared(LinearEffects()))):
+        (grad,) = torch.autograd.grad(kernel(x).to_dense().sum(), x)
+        assert torch.isfinite(grad).all() and grad.abs().sum() > 0
+
+
+def _declared(model):
+    model.differentiable = True
+    return model
 
 
 # ---------------------------------------------------------------------------- effect models

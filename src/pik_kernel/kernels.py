@@ -52,7 +52,8 @@ from gpytorch.priors import Prior
 from linear_operator.operators import LinearOperator
 from torch import Tensor, nn
 
-from pik_kernel.effects.protocol import EffectModel, check_effects_shape, freeze_module
+from pik_kernel.effects.protocol import (EffectModel, check_effects_shape, freeze_module,
+                                         is_differentiable)
 
 __all__ = ["VARIANTS", "PhysicsInformedKernel", "nearest_psd"]
 
@@ -113,7 +114,7 @@ class PhysicsInformedKernel(Kernel):
         eps: float = 1e-6,
         magnitude_scale_prior: Prior | None = None,
         magnitude_scale_constraint: Interval | None = None,
-        detach_effects: bool = True,
+        detach_effects: bool | None = None,
         **kwargs,
     ) -> None:
         r"""
@@ -128,10 +129,14 @@ class PhysicsInformedKernel(Kernel):
             magnitude_scale_prior: Optional prior on ``magnitude_scale``.
             magnitude_scale_constraint: Constraint on ``magnitude_scale`` (default
                 :class:`~gpytorch.constraints.Positive`).
-            detach_effects: Detach the effects (default True), so they are constants. Set to
-                False only with a differentiable effect model, to get gradients of the kernel
-                with respect to the inputs (e.g. for gradient-based acquisition optimisation);
-                the model's own parameters stay frozen either way.
+            detach_effects: Detach the effects, so they are constants. ``None`` (default):
+                detach unless the effect model is differentiable
+                (:func:`~pik_kernel.effects.protocol.is_differentiable`, e.g.
+                :class:`~pik_kernel.effects.network.NetworkEffects`), so gradient-based
+                acquisition optimisation (``botorch.optim.optimize_acqf``) works with a
+                differentiable model and fails with an error naming the remedy without one.
+                ``True`` or ``False`` force it; the model's own parameters stay frozen either
+                way.
             **kwargs: Passed to :class:`~gpytorch.kernels.Kernel` (``batch_shape``,
                 ``active_dims``). ``ard_num_dims`` is not supported.
         """
@@ -152,7 +157,9 @@ class PhysicsInformedKernel(Kernel):
         self.effect_model = effect_model
         self.variant = variant
         self.eps = float(eps)
-        self.detach_effects = bool(detach_effects)
+        self._auto_detach = detach_effects is None
+        self.detach_effects = (not is_differentiable(effect_model) if detach_effects is None
+                               else bool(detach_effects))
 
         if magnitude_scale_constraint is None:
             magnitude_scale_constraint = Positive()
@@ -229,6 +236,15 @@ class PhysicsInformedKernel(Kernel):
             ``detach_effects=False``).
         """
         model = self.effect_model
+        if self._auto_detach and self.detach_effects and x.requires_grad \
+                and torch.is_grad_enabled():
+            raise RuntimeError(
+                f"PhysicsInformedKernel got actions that require grad (e.g. from "
+                f"botorch.optim.optimize_acqf), but its effect model "
+                f"{type(model).__name__} is not differentiable, so the kernel would not depend "
+                f"on them; optimise over candidate actions with "
+                f"botorch.optim.optimize_acqf_discrete, or use a differentiable effect model "
+                f"(NetworkEffects; or one with differentiable = True)")
         x_in = x.detach() if self.detach_effects else x
         if isinstance(model, nn.Module):
             ref = next(

@@ -15,7 +15,8 @@ from typing import Any
 import torch
 from torch import Tensor, nn
 
-from pik_kernel.effects.protocol import EffectModel, check_effects_shape, freeze_module
+from pik_kernel.effects.protocol import (EffectModel, check_effects_shape, freeze_module,
+                                         is_differentiable)
 
 __all__ = ["CachedEffects"]
 
@@ -42,7 +43,11 @@ class CachedEffects(nn.Module):
     * Two rows that differ in any bit (including ``0.0`` vs ``-0.0``, or the same values in
       another dtype) are different keys: query with the dtype the rows were cached in.
     * Cached effects are detached (constants), in the dtype the wrapped model returned them;
-      the result is moved to the device of the actions but not cast.
+      the result is moved to the device of the actions but not cast. When the wrapped model is
+      differentiable (:func:`~pik_kernel.effects.protocol.is_differentiable`) and the actions
+      require grad, the cached values are returned with the wrapped model's gradient (the
+      model is called on those rows too): values as cached, overrides included, and a
+      gradient for the optimiser.
     * The wrapped model is assumed frozen; if it is an ``nn.Module`` it is frozen here (no
       parameter requires grad, eval mode). Call :meth:`clear` if it ever changes (that also
       forgets every :meth:`override`).
@@ -77,6 +82,7 @@ class CachedEffects(nn.Module):
         self.model = model
         self.num_objects = int(model.num_objects)
         self.effect_dim = int(model.effect_dim)
+        self.differentiable = is_differentiable(model)
         self.max_size = max_size
         self._cache: OrderedDict[Key, Tensor] = OrderedDict()
         self.hits = 0
@@ -129,6 +135,9 @@ class CachedEffects(nn.Module):
         self.hits += len(keys) - len(missing)
         result = torch.stack([self._cache[k] for k in keys]).to(actions.device)
         self._evict(keys)
+        if self.differentiable and actions.requires_grad and torch.is_grad_enabled():
+            live = self.model(flat).to(result)
+            result = result + (live - live.detach())  # cached values, the model's gradient
         return result.reshape(out_shape)
 
     def prefetch(self, actions: Tensor) -> None:

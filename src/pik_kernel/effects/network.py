@@ -88,6 +88,13 @@ class NetworkEffects(nn.Module):
     action space's geometric rule; nothing is simulated) have zero effects. Rows are processed
     in chunks of ``chunk``; no gradient reaches the network's weights.
 
+    Effects are differentiable in the placement point (:attr:`differentiable`, when the action
+    space encodes it linearly, as tool placements do): called on actions that require grad,
+    with gradients enabled, the network runs with autograd so that BoTorch's ``optimize_acqf``
+    can follow the gradient through the kernel. The categorical column and the legality rule
+    have no gradient, and effects are piecewise smooth (an event or ``min_change`` threshold
+    crossed jumps).
+
     Caveat: the network predicts exact (noise-free) dynamics from the scene as it starts; its
     effects are its best single guess, not an average over possible futures.
 
@@ -133,6 +140,24 @@ class NetworkEffects(nn.Module):
                                    dtype=torch.float64)  # D x 2 box centres at t = 0
         self._shapes: dict[int, ToolShape] = {}
         self.predictions = 0
+        self.differentiable = self._point_encoding()
+
+    def _point_encoding(self) -> bool:
+        r"""Whether the first two continuous columns are the placement point, linear in the
+        unit encoding (``lower + u * (upper - lower)``): then effects are differentiable in
+        them (:attr:`differentiable`)."""
+        sp = self.space
+        dims = list(sp.cont_dims)[:2]
+        if len(dims) < 2:
+            return False
+        lo, hi = np.asarray(sp.lower, float)[:2], np.asarray(sp.upper, float)[:2]
+        U = np.random.default_rng(0).random((4, sp.dim))
+        for u, a in zip(U, sp.space.from_unit(U)):
+            p = sp.placement(a)
+            if not np.allclose([p.x, p.y], lo + u[dims] * (hi - lo), rtol=0, atol=1e-9):
+                return False
+        self._point_dims, self._lower, self._upper = dims, lo, hi
+        return True
 
     @property
     def effect_dim(self) -> int:
@@ -148,9 +173,14 @@ class NetworkEffects(nn.Module):
             self._shapes[key] = tool_shape(parts)
         return self._shapes[key]
 
-    @torch.no_grad()
-    def trajectories(self, actions: Sequence[Any]) -> tuple[Tensor, Tensor, Tensor]:
+    def trajectories(self, actions: Sequence[Any], xy: Tensor | None = None
+                     ) -> tuple[Tensor, Tensor, Tensor]:
         r"""Predicted tracks of decoded (legal) actions.
+
+        Args:
+            actions: ``m`` actions.
+            xy: ``m x 2`` placement points to use instead of the actions' own (the same
+                values, carrying a gradient; see :attr:`differentiable`).
 
         Returns:
             ``(objects, tool, angles)``: ``m x T x D x 2`` and ``m x T x 2`` box centres (px)
@@ -159,14 +189,16 @@ class NetworkEffects(nn.Module):
         m, D = len(actions), self.num_objects
         placements = [self.space.placement(a) for a in actions]
         shapes = [self._shape(p.parts) for p in placements]
-        xy = torch.tensor([(p.x, p.y) for p in placements], dtype=torch.float64).reshape(m, 2)
+        if xy is None:
+            xy = torch.tensor([(p.x, p.y) for p in placements],
+                              dtype=torch.float64).reshape(m, 2)
         g = self.bank.graph(torch.zeros(m, dtype=torch.long), shapes, xy)
         pred = self.network(g).double()  # m x N x steps x 3
         self.predictions += m
         zero = torch.zeros(m, g.centre.shape[1], 1, 3, dtype=torch.float64)
         pred = torch.cat([zero, pred], 2)  # step 0: no displacement
         start_tool = torch.tensor(np.array([_box_centre(s.points, s.pads) + s.offset
-                                            for s in shapes]), dtype=torch.float64) + xy
+                                            for s in shapes]), dtype=torch.float64) + xy.double()
         objects = self._start[None, None] + pred[:, :D, :, :2].transpose(1, 2) * UNIT
         tool = start_tool[:, None] + pred[:, -1, :, :2] * UNIT
         angles = pred[:, :D, :, 2].transpose(1, 2)
@@ -174,12 +206,20 @@ class NetworkEffects(nn.Module):
 
     def effects_of(self, actions: Sequence[Any]) -> np.ndarray:
         r"""``m x D x s`` scaled effects of decoded actions (zeros for illegal ones)."""
-        out = np.zeros((len(actions), self.num_objects, self.effect_dim))
+        with torch.no_grad():
+            return self._effects(actions).numpy()
+
+    def _effects(self, actions: Sequence[Any], xy: Tensor | None = None) -> Tensor:
+        r"""``m x D x s`` effects (float64); ``xy``: the ``m x 2`` placement points, with a
+        gradient (rows of illegal actions are zero and get none)."""
+        out = torch.zeros(len(actions), self.num_objects, self.effect_dim, dtype=torch.float64)
         legal = np.flatnonzero(self.space.legal_mask(actions)) if len(actions) else []
         for start in range(0, len(legal), self.chunk):
             idx = legal[start:start + self.chunk]
-            obj, tool, ang = self.trajectories([actions[i] for i in idx])
-            out[idx] = effects_from_tracks(obj, tool, self.step, self.params, ang).numpy()
+            obj, tool, ang = self.trajectories([actions[i] for i in idx],
+                                               None if xy is None else xy[idx])
+            out = out.index_put((torch.as_tensor(idx),),
+                                effects_from_tracks(obj, tool, self.step, self.params, ang))
         return out
 
     def effects_of_rollout(self, rollout: Any) -> Tensor:
@@ -196,11 +236,16 @@ class NetworkEffects(nn.Module):
             ``batch_shape x n x D x s`` scaled effects (dtype and device of ``X``).
         """
         shape = X.shape[:-1] + torch.Size([self.num_objects, self.effect_dim])
-        flat = X.detach().reshape(-1, X.shape[-1]).cpu().double()
+        flat = X.reshape(-1, X.shape[-1]).cpu().double()
         if not len(flat):
             return X.new_zeros(shape)
-        out = self.effects_of(self.space.decode(flat))
-        return torch.from_numpy(out).to(dtype=X.dtype, device=X.device).reshape(shape)
+        actions = self.space.decode(flat.detach())
+        if self.differentiable and X.requires_grad and torch.is_grad_enabled():
+            lo, hi = (torch.as_tensor(b, dtype=torch.float64) for b in (self._lower, self._upper))
+            out = self._effects(actions, lo + flat[:, self._point_dims] * (hi - lo))
+        else:
+            out = torch.from_numpy(self.effects_of(actions))
+        return out.to(dtype=X.dtype, device=X.device).reshape(shape)
 
     @classmethod
     def pretrained(cls, family: str, puzzle: Puzzle, **kwargs: Any) -> NetworkEffects:

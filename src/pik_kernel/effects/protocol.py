@@ -38,6 +38,7 @@ __all__ = [
     "RolloutEffects",
     "check_effects_shape",
     "freeze_module",
+    "is_differentiable",
 ]
 
 
@@ -48,6 +49,9 @@ class EffectModel(Protocol):
     Attributes:
         num_objects: ``D``, the number of dynamic objects whose effects are predicted.
         effect_dim: ``s``, the dimension of each object's effect (2 in the paper).
+
+    Optionally, ``differentiable = True`` declares that the effects carry gradients with
+    respect to the actions (:func:`is_differentiable`).
     """
 
     num_objects: int
@@ -85,6 +89,16 @@ class RolloutEffects(EffectModel, Protocol):
             A ``D x s`` tensor of effects, in the units the model predicts.
         """
         ...
+
+
+def is_differentiable(model: Any) -> bool:
+    r"""Whether ``model``'s effects carry gradients with respect to the actions.
+
+    A model says so with a true ``differentiable`` attribute (default: not differentiable);
+    :class:`~pik_kernel.kernels.PhysicsInformedKernel` then keeps the effects in the graph, so
+    that gradient-based acquisition optimisation works.
+    """
+    return bool(getattr(model, "differentiable", False))
 
 
 def check_effects_shape(effects: Tensor, actions: Tensor, model: EffectModel) -> Tensor:
