@@ -1,6 +1,7 @@
 """How well the shipped dynamics network foresees the 20 original levels (never trained on).
 
-    python benchmarks/dynamics_prediction.py [--actions 100] [--seed 0] [--plot docs/img/dynamics-tracks.png]
+    python benchmarks/dynamics_prediction.py [--actions 100] [--seed 0]
+                                             [--plot docs/img/dynamics-tracks.png]
 
 Per level, ``--actions`` legal Sobol placements are simulated exactly for 6 s and predicted by
 the network. The table gives the box-centre L2 error (px) averaged over the 60 predicted steps

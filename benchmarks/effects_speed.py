@@ -24,9 +24,9 @@ from pik_kernel.effects.network import NetworkEffects
 from puzzles.families import get_family
 
 
-def timed(fn) -> float:
+def timed(fn, X) -> float:
     t = time.perf_counter()
-    fn()
+    fn(X)
     return time.perf_counter() - t
 
 
@@ -51,8 +51,8 @@ def main() -> None:
         net(X[:8])  # warm-up
         tn, ts = [], []
         for _ in range(args.repeats):
-            tn.append(timed(lambda: net(X)))
-            ts.append(timed(lambda: sim(X)))
+            tn.append(timed(net, X))
+            ts.append(timed(sim, X))
         n, s = statistics.median(tn), statistics.median(ts)
         nets.append(n)
         sims.append(s)

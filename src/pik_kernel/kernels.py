@@ -52,8 +52,12 @@ from gpytorch.priors import Prior
 from linear_operator.operators import LinearOperator
 from torch import Tensor, nn
 
-from pik_kernel.effects.protocol import (EffectModel, check_effects_shape, freeze_module,
-                                         is_differentiable)
+from pik_kernel.effects.protocol import (
+    EffectModel,
+    check_effects_shape,
+    freeze_module,
+    is_differentiable,
+)
 
 __all__ = ["VARIANTS", "PhysicsInformedKernel", "nearest_psd"]
 

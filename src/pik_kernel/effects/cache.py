@@ -15,8 +15,12 @@ from typing import Any
 import torch
 from torch import Tensor, nn
 
-from pik_kernel.effects.protocol import (EffectModel, check_effects_shape, freeze_module,
-                                         is_differentiable)
+from pik_kernel.effects.protocol import (
+    EffectModel,
+    check_effects_shape,
+    freeze_module,
+    is_differentiable,
+)
 
 __all__ = ["CachedEffects"]
 
