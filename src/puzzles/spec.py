@@ -428,8 +428,14 @@ def read_json(path: str | Path) -> dict:
 
 
 def load_spec(path: str | Path) -> PuzzleSpec:
-    """Load a puzzle file in the project's format."""
-    return parse_spec(read_json(path), source=str(path))
+    """Load a puzzle file in the project's format (a Virtual Tools level file is refused)."""
+    from puzzles.families.vt.format import is_vt_level  # imports this module
+
+    data = read_json(path)
+    if is_vt_level(data):  # say so, rather than list its keys as unknown fields
+        raise PuzzleFormatError(f"{path}: this is a Virtual Tools level; use "
+                                "load_vt_level/load_level")
+    return parse_spec(data, source=str(path))
 
 
 def save_spec(spec: PuzzleSpec, path: str | Path) -> None:

@@ -6,6 +6,8 @@ A level file has top-level ``world``, ``tools``, ``toolNames`` and ``sucText``; 
 ``gcond`` and optionally ``white`` (placement hints). Missing ``dims``, ``gravity`` and ``bts``
 take the game's values (:data:`~puzzles.families.vt.physics.VT_WORLD`), and a loaded level runs
 under :data:`~puzzles.families.vt.physics.VT_PHYSICS` (the file format has no field for it).
+
+:func:`is_vt_level` tells the two formats apart (:func:`puzzles.levels.load_level` reads either).
 """
 
 from __future__ import annotations
@@ -25,6 +27,24 @@ from puzzles.spec import (
     parse_spec,
     read_json,
 )
+
+VT_TOP_KEYS = ("toolNames", "sucText")
+"""Top-level keys only a Virtual Tools level file has (the project's format forbids them)."""
+VT_WORLD_KEYS = ("objects", "gcond", "blocks", "dims", "bts")
+"""Keys of ``world`` only a Virtual Tools level file has (the project's ``world`` forbids them)."""
+
+
+def is_vt_level(data: Any) -> bool:
+    r"""Whether ``data`` (a level file's JSON) is in the Virtual Tools format, not the project's.
+
+    The formats share ``world`` and ``tools``; a key that only Virtual Tools has decides, since
+    the project's format refuses unknown keys.
+    """
+    if not isinstance(data, dict):
+        return False
+    world = data.get("world")
+    in_world = isinstance(world, dict) and any(k in world for k in VT_WORLD_KEYS)
+    return in_world or any(k in data for k in VT_TOP_KEYS)
 
 
 class _Fields:
@@ -173,9 +193,17 @@ def from_vt_dict(data: dict, name: str, source: str = "<dict>") -> PuzzleSpec:
 
 
 def load_vt_level(path: str | Path, name: str | None = None) -> PuzzleSpec:
-    """Load a Virtual Tools level file; the puzzle is named after the file unless ``name``."""
+    r"""Load a Virtual Tools level file; the puzzle is named after the file unless ``name``.
+
+    Raises:
+        PuzzleFormatError: not a valid level file (a file in the project's format says so).
+    """
     path = Path(path)
-    return from_vt_dict(read_json(path), name or path.stem, source=str(path))
+    data = read_json(path)
+    if isinstance(data, dict) and "objects" in data and not is_vt_level(data):
+        raise PuzzleFormatError(f"{path}: this is a level in the project's format, not a Virtual "
+                                "Tools level; use load_spec/load_level")
+    return from_vt_dict(data, name or path.stem, source=str(path))
 
 
 def _vt_object(o, defaults: Defaults) -> dict:
