@@ -172,7 +172,7 @@ def test_cli_run_solved_with_gif(tmp_path):
 
 def test_cli_run_outcomes():
     r = runner.invoke(app, ["run", "Basic", "--tool", "obj1", "--at", "90", "100"])
-    assert r.exit_code == 0 and "illegal placement: not simulated" in r.output
+    assert r.exit_code == 3 and "illegal placement: not simulated" in r.output
     r = runner.invoke(app, ["run", "Basic", "--tool", "obj3", "--at", "500", "500"])
     assert r.exit_code == 0 and "not solved (20.0 s)" in r.output
 

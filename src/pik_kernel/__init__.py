@@ -5,6 +5,12 @@ benchmark runner's worker processes, the command line) do not pay for importing 
 """
 
 from importlib import import_module
+from importlib import metadata as _metadata
+
+try:
+    __version__ = _metadata.version("pik-kernel")  # the distribution that ships this package
+except _metadata.PackageNotFoundError:  # run from a source tree that was never installed
+    __version__ = "0+unknown"
 
 _EXPORTS = {
     "CachedEffects": "pik_kernel.effects.cache",

@@ -1,11 +1,19 @@
 """Virtual Tools puzzles on a pymunk engine faithful to the reference implementation."""
 
+from importlib import metadata as _metadata
+
 from puzzles.actions import Action, ActionError, ActionSpace, ToolPlacementSpace
 from puzzles.families.vt.format import from_vt_dict, load_vt_level, to_vt_dict, write_vt_level
+from puzzles.levels import level_files, load_level
 from puzzles.physics import Physics, PlacementRule
 from puzzles.puzzle import Puzzle
 from puzzles.rollout import ILLEGAL, SOLVED, UNSOLVED, Rollout, Status
 from puzzles.spec import PuzzleFormatError, PuzzleSpec, load_spec, parse_spec, save_spec
+
+try:
+    __version__ = _metadata.version("pik-kernel")  # the distribution that ships this package
+except _metadata.PackageNotFoundError:  # run from a source tree that was never installed
+    __version__ = "0+unknown"
 
 __all__ = [
     "ILLEGAL",
@@ -21,7 +29,10 @@ __all__ = [
     "PuzzleSpec",
     "Rollout",
     "Status",
+    "__version__",
     "from_vt_dict",
+    "level_files",
+    "load_level",
     "load_spec",
     "load_vt_level",
     "parse_spec",

@@ -3,18 +3,24 @@ r"""The ``puzzles`` command: list, draw and run Virtual Tools puzzles.
 Examples::
 
     puzzles list [--set original|variations]
-    puzzles show Basic -o basic.png
-    puzzles run Basic --tool obj1 --at 90 400 [--gif run.gif]
+    puzzles show Basic -o basic.png            # or basic.jpg, ...: the format of the extension
+    puzzles run Basic --tool obj1 --at 90 400 [--gif run.gif [--tool-panel]]
+    puzzles --version
 
-Wherever a puzzle name is expected, a path to a puzzle JSON file also works: the project's
-format, or a Virtual Tools level file (recognised by a top-level ``world`` whose ``objects`` is
-a dictionary). A project-format file without a ``physics`` section runs under Virtual Tools'
+Wherever a puzzle name is expected, a path to a level file also works, in either format (the
+project's, or the Virtual Tools level-file format: :func:`puzzles.levels.load_level` tells them
+apart). A project-format file without a ``physics`` section runs under Virtual Tools'
 (:data:`~puzzles.families.vt.physics.VT_PHYSICS`).
+
+Errors are one line on stderr. Exit codes: 0 done (for ``run``: simulated, solved or not), 1 an
+error (unknown puzzle, bad file or option, an output file that cannot be written), 2 a malformed
+command line, 3 (``run``) an illegal placement, not simulated.
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from pathlib import Path
 from typing import Annotated
 
@@ -22,10 +28,15 @@ import typer
 from rich.console import Console
 from rich.table import Table
 
+from puzzles import __version__
 from puzzles.actions import ActionError
+from puzzles.levels import load_level
 from puzzles.puzzle import Puzzle
 from puzzles.rollout import SOLVED
-from puzzles.spec import ANY, PuzzleFormatError, PuzzleSpec, parse_spec, read_json
+from puzzles.spec import ANY, PuzzleFormatError, PuzzleSpec
+
+EXIT_ERROR = 1
+EXIT_ILLEGAL = 3  # click itself exits with 2 on a malformed command line
 
 app = typer.Typer(add_completion=False, no_args_is_help=True,
                   help="List, draw and run Virtual Tools puzzles.")
@@ -38,11 +49,33 @@ class CliError(Exception):
 
 def _fail(message: str) -> typer.Exit:
     _err.print(f"Error: {message}", markup=False)
-    return typer.Exit(code=1)
+    return typer.Exit(code=EXIT_ERROR)
+
+
+def add_version_option(cli: typer.Typer, program: str, version: str) -> None:
+    r"""Give ``cli`` a ``--version`` option that prints ``program version`` and exits."""
+
+    def show_version(value: bool) -> None:
+        if value:
+            typer.echo(f"{program} {version}")
+            raise typer.Exit()
+
+    # a plain default, not Annotated: typer resolves annotations in this module's globals,
+    # where the local show_version is not
+    def options(version: bool = typer.Option(False, "--version", callback=show_version,
+                                             is_eager=True,
+                                             help="Print the version and exit.")) -> None:
+        pass
+
+    cli.callback()(options)
+
+
+add_version_option(app, "puzzles", __version__)
 
 
 def load_any(name_or_path: str) -> PuzzleSpec:
-    r"""A puzzle spec from a library name or a JSON file (project or Virtual Tools format).
+    r"""A puzzle spec from a library name or a level file of either format
+    (:func:`~puzzles.levels.load_level`).
 
     Raises:
         CliError: no such puzzle or file, or the file is not a valid puzzle.
@@ -52,16 +85,9 @@ def load_any(name_or_path: str) -> PuzzleSpec:
     path = Path(name_or_path)
     if path.suffix.lower() == ".json" or path.is_file():
         try:
-            data = read_json(path)
-            world = data.get("world") if isinstance(data, dict) else None
-            if isinstance(world, dict) and isinstance(world.get("objects"), dict):
-                from puzzles.families.vt.format import from_vt_dict
-
-                return from_vt_dict(data, path.stem, source=str(path))
-            spec = parse_spec(data, source=str(path))
+            spec = load_level(path)
         except PuzzleFormatError as err:
-            first, *rest = str(err).splitlines()
-            raise CliError(" ".join([first, "; ".join(r.strip() for r in rest)]).strip()) from None
+            raise CliError(str(err)) from None
         if spec.physics is None:
             from puzzles.families.vt.physics import VT_PHYSICS
 
@@ -121,49 +147,99 @@ def _require_positive(option: str, value: float) -> None:
         raise _fail(f"{option} must be a positive number, got {value}")
 
 
+def _require_writable(option: str, path: Path) -> None:
+    r"""Fail unless a file can be written at ``path``: checked before any work, so that a bad
+    path costs no simulation."""
+    if path.is_dir():
+        raise _fail(f"{option} {path}: is a folder, not a file")
+    if not path.parent.is_dir():
+        raise _fail(f"{option} {path}: no such folder {path.parent}")
+    existed = path.exists()
+    try:
+        with open(path, "ab"):  # appending nothing: an existing file is left as it was
+            pass
+    except OSError as err:
+        raise _fail(f"{option} {path}: cannot write it ({err.strerror})") from None
+    if not existed:
+        path.unlink()  # so that a later failure leaves no empty file behind
+
+
+def _require_image_path(option: str, path: Path, check: Callable[[Path], object]) -> None:
+    try:
+        check(path)
+    except ValueError as err:
+        raise _fail(f"{option} {err}") from None
+    _require_writable(option, path)
+
+
+def _gif_format(path: Path) -> None:
+    if path.suffix.lower() not in ("", ".gif"):
+        raise ValueError(f"{path}: the animation is a GIF; name the file *.gif")
+
+
 @app.command()
 def show(
-    puzzle: Annotated[str, typer.Argument(help="Library name or puzzle JSON file.")],
-    output: Annotated[Path | None,
-                      typer.Option("--output", "-o", help="PNG file to write.")] = None,
+    puzzle: Annotated[str, typer.Argument(help="Library name or level file (either format).")],
+    output: Annotated[Path | None, typer.Option(
+        "--output", "-o", help="Image file to write, in the format of its extension (.png, "
+                               ".jpg, .gif, .bmp, .tiff, .webp; default NAME.png).")] = None,
     scale: Annotated[float, typer.Option(help="Pixels per world unit.")] = 1.0,
 ) -> None:
-    """Draw a puzzle with its tools to a PNG file."""
-    from puzzles.render import render_puzzle
+    r"""Draw a puzzle with its tools to an image file.
+
+    Exit codes: 0 written, 1 an error (unknown puzzle, bad file, unwritable or unknown image
+    type), 2 a malformed command line."""
+    from puzzles.render import image_format, render_puzzle
 
     spec = _load_or_fail(puzzle)
     _require_positive("--scale", scale)
     out = output or Path(f"{spec.name}.png")
+    _require_image_path("--output", out, image_format)
     img = render_puzzle(spec, out, scale=scale)
     typer.echo(f"wrote {out} ({img.width} x {img.height})")
 
 
+def _checked_action(p: Puzzle, tool: str | None, at: tuple[float, float] | None):
+    """The action of ``--tool`` and ``--at`` (``None`` for neither), or a one-line failure."""
+    if tool is None and at is None:
+        return None
+    if tool is None or at is None:
+        raise _fail("give both --tool NAME and --at X Y")
+    x, y = at
+    if not (math.isfinite(x) and math.isfinite(y)):
+        raise _fail(f"--at must be finite numbers, got {x:g} {y:g}")
+    try:
+        return p.check_action((tool, x, y))
+    except ActionError as err:
+        raise _fail(str(err)) from None
+
+
 @app.command()
 def run(
-    puzzle: Annotated[str, typer.Argument(help="Library name or puzzle JSON file.")],
+    puzzle: Annotated[str, typer.Argument(help="Library name or level file (either format).")],
     tool: Annotated[str | None, typer.Option("--tool", "-t", help="Tool name.")] = None,
     at: Annotated[tuple[float, float] | None,
                   typer.Option("--at", help="Placement point X Y (pixels, y up).")] = None,
-    gif: Annotated[Path | None, typer.Option("--gif", help="Write an animated GIF.")] = None,
+    gif: Annotated[Path | None, typer.Option(help="Write an animated GIF (*.gif).")] = None,
+    tool_panel: Annotated[bool, typer.Option(
+        "--tool-panel", help="Draw the tool panel beside the scene in the GIF.")] = False,
     max_time: Annotated[float | None, typer.Option(
         help="Time limit, seconds (default: the puzzle's).")] = None,
 ) -> None:
-    """Place a tool and run the puzzle; without --tool, run the scene untouched."""
+    r"""Place a tool and run the puzzle; without --tool, run the scene untouched.
+
+    Exit codes: 0 simulated (solved or not), 1 an error (unknown puzzle or tool, bad file or
+    option, unwritable GIF), 2 a malformed command line, 3 an illegal placement (not
+    simulated; the GIF, if asked for, shows the attempted tool)."""
     spec = _load_or_fail(puzzle)
     if max_time is not None:
         _require_positive("--max-time", max_time)
+    if gif is not None:
+        _require_image_path("--gif", gif, _gif_format)
+    elif tool_panel:
+        raise _fail("--tool-panel draws in the GIF; give --gif FILE too")
     p = Puzzle(spec, max_time=max_time)
-    action = None
-    if tool is not None or at is not None:
-        if tool is None or at is None:
-            raise _fail("give both --tool NAME and --at X Y")
-        x, y = at
-        if not (math.isfinite(x) and math.isfinite(y)):
-            raise _fail(f"--at must be finite numbers, got {x:g} {y:g}")
-        try:
-            action = p.check_action((tool, x, y))
-        except ActionError as err:
-            raise _fail(str(err)) from None
+    action = _checked_action(p, tool, at)
     rollout = p.run(action, record=gif is not None)
     if not rollout.legal:
         typer.echo("illegal placement: not simulated")
@@ -174,8 +250,10 @@ def run(
     if gif is not None:
         from puzzles.render import render_rollout
 
-        render_rollout(p, rollout, gif)
+        render_rollout(p, rollout, gif, tools=tool_panel)
         typer.echo(f"wrote {gif}")
+    if not rollout.legal:
+        raise typer.Exit(code=EXIT_ILLEGAL)
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -2,8 +2,9 @@ r"""Pictures of puzzles as the Virtual Tools game shows them, drawn with Pillow.
 
 :func:`draw_scene` draws the world (optionally with objects moved to given poses and a placed
 tool), :func:`draw_tools` the tool panel, :func:`render_puzzle` both side by side and
-:func:`render_rollout` an animated GIF of a rollout. The world is ``y`` up; images are ``y`` down,
-so a world point ``(x, y)`` lands on pixel ``(x * scale, (height - y) * scale)``.
+:func:`render_rollout` an animated GIF of a rollout (optionally with the tool panel). The world
+is ``y`` up; images are ``y`` down, so a world point ``(x, y)`` lands on pixel
+``(x * scale, (height - y) * scale)``.
 
 Colours are Virtual Tools colour words (the pygame palette the reference engine draws with:
 ``"green"`` is ``(0, 255, 0)``, ``"grey"`` is ``(190, 190, 190)``), any other colour name Pillow
@@ -350,7 +351,8 @@ def render_puzzle(puzzle: Puzzle | PuzzleSpec, path: str | Path | None = None,
 
     Args:
         puzzle: the puzzle (a :class:`~puzzles.puzzle.Puzzle` or a spec).
-        path: if given, the PNG is written there.
+        path: if given, the image is written there, in the format of its extension
+            (:func:`image_format`: ``.png``, ``.jpg``, ...; PNG without one).
         scale: pixels per world unit of the scene.
         tool_size: side of each tool box (default: the three boxes span the scene's height).
         action: optionally draw a tool placed by this action (``(tool, x, y)`` or
@@ -360,25 +362,62 @@ def render_puzzle(puzzle: Puzzle | PuzzleSpec, path: str | Path | None = None,
     Returns:
         An RGB image ``W x H`` with ``H`` the scene's height and ``W`` the scene's width plus
         the panel's.
+
+    Raises:
+        ValueError: ``path`` has an extension Pillow cannot write (before anything is drawn).
     """
     spec = _spec_of(puzzle)
     tool = None
     if action is not None:
         a = Action.coerce(action)
         tool = (a.tool, a.x, a.y)
+    fmt = None if path is None else image_format(path)  # a bad extension fails before drawing
     scene = draw_scene(spec, tool=tool, scale=scale, antialias=antialias)
-    k = len(spec.tools)
-    gap = max(4, round(10 * scale))
-    if tool_size is None:
-        tool_size = int(min(200 * scale, (scene.height - (max(k, 3) - 1) * gap) / max(k, 3)))
-    panel = draw_tools(spec, size=tool_size, gap=gap, antialias=antialias)
-    out = Image.new("RGB", (scene.width + gap + panel.width, max(scene.height, panel.height)),
-                    BACKGROUND)
-    out.paste(scene, (0, 0))
-    out.paste(panel, (scene.width + gap, 0))
+    out = _ToolPanel(spec, scene.height, scale, tool_size, antialias).beside(scene)
     if path is not None:
-        out.save(Path(path), format="PNG")
+        out.save(Path(path), format=fmt)
     return out
+
+
+class _ToolPanel:
+    r"""The tool panel sized for a scene ``height`` pixels high (the three boxes span it unless
+    ``tool_size`` is given), pasted to the right of scenes."""
+
+    def __init__(self, spec: PuzzleSpec, height: int, scale: float, tool_size: int | None,
+                 antialias: int):
+        k = max(len(spec.tools), 3)
+        self.gap = max(4, round(10 * scale))
+        if tool_size is None:
+            tool_size = int(min(200 * scale, (height - (k - 1) * self.gap) / k))
+        self.image = draw_tools(spec, size=tool_size, gap=self.gap, antialias=antialias)
+
+    def beside(self, scene: Image.Image) -> Image.Image:
+        panel = self.image
+        out = Image.new("RGB", (scene.width + self.gap + panel.width,
+                                max(scene.height, panel.height)), BACKGROUND)
+        out.paste(scene, (0, 0))
+        out.paste(panel, (scene.width + self.gap, 0))
+        return out
+
+
+IMAGE_EXTENSIONS = (".png", ".jpg", ".jpeg", ".gif", ".bmp", ".tiff", ".webp")
+"""The usual image extensions (any other that Pillow can write works too)."""
+
+
+def image_format(path: str | Path) -> str:
+    r"""The Pillow format an image file is written in, by its extension (none: PNG).
+
+    Raises:
+        ValueError: an extension Pillow cannot write, named with the file.
+    """
+    suffix = Path(path).suffix.lower()
+    if not suffix:
+        return "PNG"
+    fmt = Image.registered_extensions().get(suffix)
+    if fmt is None or fmt not in Image.SAVE:
+        raise ValueError(f"{path}: cannot write an image with extension {suffix!r}; use "
+                         f"{', '.join(IMAGE_EXTENSIONS)}")
+    return fmt
 
 
 def _placement(puzzle: Puzzle | PuzzleSpec, action: Any) -> Placement | None:
@@ -392,7 +431,8 @@ def _placement(puzzle: Puzzle | PuzzleSpec, action: Any) -> Placement | None:
 
 
 def rollout_frames(puzzle: Puzzle | PuzzleSpec, rollout: Rollout, scale: float = 0.5,
-                   every: int = 1, label: bool = True, antialias: int = 1) -> list[Image.Image]:
+                   every: int = 1, label: bool = True, antialias: int = 1,
+                   tools: bool = False) -> list[Image.Image]:
     r"""The frames of a rollout: the scene at each recorded (``every``-th, and the last) step.
 
     Args:
@@ -405,6 +445,7 @@ def rollout_frames(puzzle: Puzzle | PuzzleSpec, rollout: Rollout, scale: float =
         every: keep every ``every``-th step.
         label: write the clock time (and the outcome on the last frame) in the corner.
         antialias: supersampling factor.
+        tools: draw the tool panel to the right of the scene, as :func:`render_puzzle` does.
 
     Returns:
         The RGB frames.
@@ -421,6 +462,7 @@ def rollout_frames(puzzle: Puzzle | PuzzleSpec, rollout: Rollout, scale: float =
     idx = list(range(0, steps, max(1, every)))
     if steps and idx[-1] != steps - 1:
         idx.append(steps - 1)
+    panel = _ToolPanel(spec, size[1], scale, None, antialias) if tools else None
     frames = []
     for i in idx or [None]:
         if i is None:
@@ -434,13 +476,13 @@ def rollout_frames(puzzle: Puzzle | PuzzleSpec, rollout: Rollout, scale: float =
         img = _finish(scene.draw(poses, scale, antialias), antialias, size)
         if label:
             ImageDraw.Draw(img).text((4, 2), text, fill=(90, 90, 90), font=font)
-        frames.append(img)
+        frames.append(img if panel is None else panel.beside(img))
     return frames
 
 
 def render_rollout(puzzle: Puzzle | PuzzleSpec, rollout: Rollout, path: str | Path,
                    fps: float = 20, every: int = 1, scale: float = 0.5,
-                   label: bool = True) -> Path:
+                   label: bool = True, tools: bool = False) -> Path:
     r"""Write an animated GIF of a rollout (see :func:`rollout_frames`).
 
     Args:
@@ -451,11 +493,12 @@ def render_rollout(puzzle: Puzzle | PuzzleSpec, rollout: Rollout, path: str | Pa
         every: keep every ``every``-th recorded step.
         scale: pixels per world unit (0.5: 300 x 300 frames).
         label: write the clock time in the corner.
+        tools: draw the tool panel beside the scene (frames then wider than 300 px).
 
     Returns:
         The path written.
     """
-    frames = rollout_frames(puzzle, rollout, scale=scale, every=every, label=label)
+    frames = rollout_frames(puzzle, rollout, scale=scale, every=every, label=label, tools=tools)
     palette = frames[0].quantize(colors=32, method=Image.Quantize.MEDIANCUT)
     paletted = [f.quantize(palette=palette, dither=Image.Dither.NONE) for f in frames]
     path = Path(path)
