@@ -2,7 +2,7 @@ r"""The ``pik-bench`` command: run a benchmark family (Virtual Tools by default)
 
 Examples::
 
-    pik-bench vt --agent causal-pik --runs 100 [--levels Basic,Gap,path/to/puzzle.json]
+    pik-bench vt --agent causal-pik --runs 100 [--levels Basic,Gap,puzzle.json,my_levels/]
                  [--out results/vt-causal-pik.jsonl] [--jobs -1] [--executor joblib|ray]
                  [--max-attempts 10] [--seed 0]
                  [--config '{"deliberation": {"num_top": 3}}'] [--label NAME]
@@ -11,6 +11,7 @@ Examples::
                       [--runs 25] [--first-seed 8]
     pik-bench agents
     pik-bench train-dynamics [--family vt] [--epochs 30] [--seed 0] [--ship]
+    pik-bench --version                  # also: python -m pik_kernel ...
 
 ``vt`` appends one JSON line per finished run to ``--out`` and, started again, skips the runs
 already there (an interrupted benchmark resumes). Then it prints the summary table.
@@ -25,6 +26,7 @@ from typing import Annotated
 import typer
 from rich.console import Console
 
+from pik_kernel import __version__
 from pik_kernel.bench.errors import BenchmarkError
 from pik_kernel.bench.executors import EXECUTORS
 from pik_kernel.bench.levels import family_max_attempts
@@ -32,6 +34,7 @@ from pik_kernel.bench.registry import AGENTS, agent_factory
 from pik_kernel.bench.runner import run_benchmark
 from pik_kernel.bench.store import read_results
 from pik_kernel.bench.summary import summarise
+from puzzles.cli import add_version_option
 
 app = typer.Typer(add_completion=False, no_args_is_help=True,
                   help="Run the Virtual Tools benchmark (AUCCESS) and summarise results.")
@@ -39,6 +42,7 @@ _out = Console(highlight=False)
 if not _out.is_terminal:  # piped or logged: the summary table needs ~110 columns
     _out = Console(highlight=False, width=max(_out.width, 140))
 _err = Console(stderr=True, highlight=False, soft_wrap=True)
+add_version_option(app, "pik-bench", __version__)
 
 
 def _fail(message: str) -> typer.Exit:
@@ -83,8 +87,9 @@ def run(
     agent: Annotated[str, typer.Option("--agent", "-a", help=f"One of: {', '.join(AGENTS)}.")],
     runs: Annotated[int, typer.Option(help="Runs per level.", min=1)] = 10,
     levels: Annotated[str | None, typer.Option(
-        help="Comma-separated level names or puzzle files (.json, the project's or the "
-             "Virtual Tools format; default: the 20 original levels).")] = None,
+        help="Comma-separated level names, level files (.json, the project's or the "
+             "Virtual Tools format) and folders of them (their .json files); default: the 20 "
+             "original levels.")] = None,
     out: Annotated[Path | None, typer.Option(
         help="JSON Lines results file (default results/vt-<label>.jsonl).")] = None,
     jobs: Annotated[int, typer.Option(help="Parallel workers (-1 = all cores).")] = -1,

@@ -5,10 +5,10 @@ registry (:mod:`puzzles.families`). A family is a registry name (``"vt"``) or
 ``"module:attribute"`` naming a :class:`~puzzles.families.Family` object (imported where it is
 needed, worker processes included). A level is a puzzle name of the family (``"Basic"``, a
 variation such as ``"Basic_Basic_0"``), a split name of the family (``"test"``, ``"train"``;
-``"original"`` and ``"all"`` also mean the test split), or a path to a puzzle file: a ``.json``
-in the project's format or a Virtual Tools level file (recognised by
-:func:`puzzles.cli.load_any`). A file's level is named by the puzzle in it, and is loaded from
-the file.
+``"original"`` and ``"all"`` also mean the test split), a path to a level file, or a folder
+of them (its ``.json`` files, in name order). A level file is in either format, the project's
+or Virtual Tools' (:func:`puzzles.levels.load_level` tells them apart); its level is named by
+the puzzle in it (a Virtual Tools level by its file name) and is loaded from the file.
 
 Example::
 
@@ -17,6 +17,7 @@ Example::
     sources = level_sources("Basic,my_levels/ramp.json")
     # {"Basic": "Basic", "Ramp": "/home/me/my_levels/ramp.json"}: Ramp is the file's puzzle
     puzzle = load_level(sources["Ramp"])
+    level_sources("my_levels")  # every level file in the folder
 """
 
 from __future__ import annotations
@@ -91,13 +92,29 @@ def is_level_file(level: str, family: str | Family = DEFAULT_FAMILY) -> bool:
     return path.suffix.lower() == ".json" or (path.is_file() and not has_level(level, family))
 
 
+def is_level_folder(level: str, family: str | Family = DEFAULT_FAMILY) -> bool:
+    r"""Whether ``level`` names a folder of level files rather than a puzzle of the family."""
+    return Path(level).is_dir() and not has_level(level, family)
+
+
 def _read_level_file(path: str) -> PuzzleSpec:
-    from puzzles.cli import CliError, load_any
+    from puzzles.levels import load_level as load_level_file
+    from puzzles.spec import PuzzleFormatError
 
     try:
-        return load_any(path)
-    except CliError as err:
+        return load_level_file(path)
+    except PuzzleFormatError as err:
         raise BenchmarkError(f"cannot read level file {path!r}: {err}") from None
+
+
+def _folder_files(folder: str) -> list[str]:
+    from puzzles.levels import level_files
+    from puzzles.spec import PuzzleFormatError
+
+    try:
+        return [str(p) for p in level_files(folder)]
+    except PuzzleFormatError as err:
+        raise BenchmarkError(f"cannot read level folder {folder!r}: {err}") from None
 
 
 def _split_levels(lvl: str, fam: Family) -> list[str] | None:
@@ -114,8 +131,8 @@ def level_sources(levels: str | Sequence[str] | None,
     r"""Validated levels, each with where to load it from.
 
     Args:
-        levels: puzzle names, split names and puzzle file paths, a comma-separated string of
-            them, or ``None`` (the family's test split, :func:`level_order`).
+        levels: puzzle names, split names, level files and folders of them, a comma-separated
+            string of them, or ``None`` (the family's test split, :func:`level_order`).
         family: the benchmark family.
 
     Returns:
@@ -138,21 +155,32 @@ def level_sources(levels: str | Sequence[str] | None,
         if split is not None:
             for x in split:
                 out.setdefault(x, x)
-            continue
-        if is_level_file(lvl, fam):
-            name, source = _read_level_file(lvl).name, str(Path(lvl).resolve())
+        elif is_level_folder(lvl, fam):
+            for path in _folder_files(lvl):
+                _add_level(out, *_file_level(path))
+        elif is_level_file(lvl, fam):
+            _add_level(out, *_file_level(lvl))
         elif fam.has_puzzle(lvl):
-            name = source = lvl
+            _add_level(out, lvl, lvl)
         else:
             raise BenchmarkError(
                 f"unknown level {lvl!r} of family {fam.name!r}; its test levels are: "
-                f"{', '.join(fam.puzzle_names())} (splits: {', '.join(fam.splits)})")
-        if out.setdefault(name, source) != source:
-            raise BenchmarkError(f"two different levels are named {name!r}: {out[name]} and "
-                                 f"{source}; rename the puzzle in the file")
+                f"{', '.join(fam.puzzle_names())} (splits: {', '.join(fam.splits)}); or give "
+                "a level file or a folder of them")
     if not out:
         raise BenchmarkError("no levels given")
     return out
+
+
+def _file_level(path: str) -> tuple[str, str]:
+    """A level file's level name (its puzzle's) and source (its absolute path)."""
+    return _read_level_file(path).name, str(Path(path).resolve())
+
+
+def _add_level(out: dict[str, str], name: str, source: str) -> None:
+    if out.setdefault(name, source) != source:
+        raise BenchmarkError(f"two different levels are named {name!r}: {out[name]} and "
+                             f"{source}; rename the puzzle in the file")
 
 
 def resolve_levels(levels: str | Sequence[str] | None,

@@ -153,10 +153,10 @@ def run_benchmark(agent_factory_name: str, levels: str | Sequence[str] | None = 
     Args:
         agent_factory_name: a name in :data:`AGENTS` (``"random"``, ``"ssup"``, ``"causal-pik"``,
             ``"rbf"``).
-        levels: level names or puzzle file paths (the project's format or a Virtual Tools
-            level file; the level is named by the file's puzzle), a comma-separated string of
-            them, or ``None`` for the 20 original levels (:func:`~pik_kernel.bench.levels.
-            level_sources`).
+        levels: level names, level files (the project's format or a Virtual Tools level
+            file; the level is named by the file's puzzle) and folders of them, a
+            comma-separated string of them, or ``None`` for the 20 original levels
+            (:func:`~pik_kernel.bench.levels.level_sources`).
         runs: runs per level.
         out_path: the JSON Lines results file (created with its folder if missing).
         max_attempts: attempts per run (default: the family's cap, 10 for Virtual Tools).
