@@ -13,7 +13,8 @@ rest, the same way for every agent:
   decides again; once more than ``max_invalid`` of them came, the episode ends;
 * it runs each valid action in the real puzzle, scores it (:func:`puzzles.score.score`), tells
   the agent and records the :class:`Attempt`; it stops at the first
-  success or when the attempt budget is spent.
+  success or when the attempt budget is spent;
+* it reports each attempt, if asked (``progress``, ``verbose``), outside the decision time.
 
 An agent implements :class:`EpisodeAgent`: ``begin`` returns a per-episode
 :class:`Deliberation` with ``decide`` and ``observe``. ``context(seed)`` may wrap the episode
@@ -23,10 +24,11 @@ An agent implements :class:`EpisodeAgent`: ``begin`` returns a per-episode
 from __future__ import annotations
 
 import contextlib
+import sys
 import time
 from collections.abc import Callable
 from dataclasses import asdict, dataclass, field
-from typing import Any, Protocol, runtime_checkable
+from typing import Any, Protocol, TextIO, runtime_checkable
 
 import numpy as np
 
@@ -35,8 +37,8 @@ from puzzles.puzzle import Puzzle
 from puzzles.rollout import Rollout
 from puzzles.score import score
 
-__all__ = ["Attempt", "Deliberation", "Episode", "EpisodeAgent", "Stopwatch", "check_max_attempts",
-           "check_seed", "run_episode"]
+__all__ = ["Attempt", "Deliberation", "Episode", "EpisodeAgent", "Progress", "Stopwatch",
+           "attempt_printer", "check_max_attempts", "check_seed", "run_episode"]
 
 
 @dataclass
@@ -166,9 +168,48 @@ def check_puzzle(puzzle: Any) -> Puzzle:
     raise TypeError(f"puzzle must be a puzzles.Puzzle, got {type(puzzle).__name__}{hint}")
 
 
+Progress = Callable[[int, Attempt], None]
+"""A progress report: called with each real attempt's number (1-based) and its record."""
+
+
+def attempt_printer(puzzle: str, max_attempts: int, stream: TextIO | None = None) -> Progress:
+    r"""A :data:`Progress` report printing one line per attempt to ``stream`` (default stderr),
+    e.g. ``Basic attempt 2/10: obj1 at (90.0, 400.0) solved (score 1.000, 0.41 s deciding)``."""
+
+    def report(number: int, attempt: Attempt) -> None:
+        outcome = "solved" if attempt.solved else "not solved"
+        print(f"{puzzle} attempt {number}/{max_attempts}: {_action_text(attempt.action)} "
+              f"{outcome} "
+              f"(score {attempt.score:.3f}, {attempt.decision_time:.2f} s deciding)",
+              file=stream or sys.stderr, flush=True)
+
+    return report
+
+
+def _action_text(action: Any) -> str:
+    """A tool placement as ``tool at (x, y)``; any other action as itself."""
+    try:
+        return f"{action.tool} at ({action.x:.1f}, {action.y:.1f})"
+    except (AttributeError, TypeError, ValueError):
+        return str(action)
+
+
+def _reports(episode: Episode, on_attempt: Callable[[Attempt], None] | None,
+             progress: Progress | None, verbose: bool) -> list[Progress]:
+    reports: list[Progress] = []
+    if on_attempt is not None:
+        reports.append(lambda number, attempt: on_attempt(attempt))
+    if progress is not None:
+        reports.append(progress)
+    if verbose:
+        reports.append(attempt_printer(episode.puzzle, episode.max_attempts))
+    return reports
+
+
 def run_episode(agent: EpisodeAgent, puzzle: Puzzle, max_attempts: int = 10, seed: int = 0, *,
                 max_invalid: int | None = None,
-                on_attempt: Callable[[Attempt], None] | None = None) -> Episode:
+                on_attempt: Callable[[Attempt], None] | None = None,
+                progress: Progress | None = None, verbose: bool = False) -> Episode:
     r"""Run one episode of ``agent`` on ``puzzle``.
 
     Args:
@@ -178,7 +219,12 @@ def run_episode(agent: EpisodeAgent, puzzle: Puzzle, max_attempts: int = 10, see
         seed: the episode's seed (the same seed gives the same episode).
         max_invalid: invalid actions tolerated; the next one ends the episode (default
             ``10 * max_attempts``).
-        on_attempt: called with each recorded attempt (progress reports).
+        on_attempt: called with each recorded attempt.
+        progress: called with each recorded attempt's number (1-based) and the attempt.
+        verbose: print one line per attempt to stderr (:func:`attempt_printer`).
+
+    Reports are made after the real run and before the agent learns from it, outside the
+    decision time; they change nothing in the episode.
 
     Returns:
         The :class:`Episode`.
@@ -193,12 +239,13 @@ def run_episode(agent: EpisodeAgent, puzzle: Puzzle, max_attempts: int = 10, see
     episode = Episode(agent.name, puzzle.name, seed, max_attempts)
     context = getattr(agent, "context", None)
     with context(seed) if context is not None else contextlib.nullcontext():
-        _attempts(agent, puzzle, episode, limit, on_attempt)
+        _attempts(agent, puzzle, episode, limit,
+                  _reports(episode, on_attempt, progress, verbose))
     return episode
 
 
 def _attempts(agent: EpisodeAgent, puzzle: Puzzle, episode: Episode, limit: int,
-              on_attempt: Callable[[Attempt], None] | None) -> None:
+              reports: list[Progress]) -> None:
     watch = Stopwatch()
     deliberation = agent.begin(puzzle, episode.seed, episode.notes)
     invalid = 0
@@ -218,8 +265,8 @@ def _attempts(agent: EpisodeAgent, puzzle: Puzzle, episode: Episode, limit: int,
         value = score(puzzle, rollout)
         record = Attempt(rollout.action, rollout.solved, value, decision_time)
         episode.attempts.append(record)
-        if on_attempt is not None:
-            on_attempt(record)
+        for report in reports:
+            report(attempt, record)
         watch.lap()  # the real rollout is not decision time; learning from it is
         deliberation.observe(attempt, rollout.action, rollout, value)
         if rollout.solved:

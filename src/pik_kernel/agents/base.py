@@ -14,7 +14,7 @@ from collections.abc import Iterator
 from typing import Any, Protocol, runtime_checkable
 
 from pik_kernel.agents.mental import mental_noise  # re-exported: its old home
-from pik_kernel.episode import Attempt, Deliberation, Episode, Stopwatch, run_episode
+from pik_kernel.episode import Attempt, Deliberation, Episode, Progress, Stopwatch, run_episode
 from puzzles.puzzle import Puzzle
 
 __all__ = ["Agent", "Attempt", "BaseAgent", "Episode", "Stopwatch", "mental_noise"]
@@ -44,7 +44,8 @@ class BaseAgent:
         r"""Wraps a whole episode (nothing by default)."""
         yield
 
-    def solve(self, puzzle: Puzzle, max_attempts: int = 10, seed: int = 0,
+    def solve(self, puzzle: Puzzle, max_attempts: int = 10, seed: int = 0, *,
+              progress: Progress | None = None, verbose: bool = False,
               **options: Any) -> Episode:
         r"""Try to solve ``puzzle`` in at most ``max_attempts`` real attempts.
 
@@ -52,7 +53,11 @@ class BaseAgent:
             puzzle: the puzzle.
             max_attempts: real attempts allowed; the episode stops at the first success.
             seed: the episode's seed: the same seed gives the same episode.
-            options: passed to :func:`~pik_kernel.episode.run_episode` (``on_attempt``, ...).
+            progress: called after each real attempt with its number (1-based) and its
+                :class:`~pik_kernel.episode.Attempt`; it changes nothing in the episode.
+            verbose: print one line per attempt to stderr.
+            options: passed to :func:`~pik_kernel.episode.run_episode` (``max_invalid``,
+                ``on_attempt``).
 
         Returns:
             The episode; each attempt's ``score`` is :func:`puzzles.score.score` of its real
@@ -62,4 +67,5 @@ class BaseAgent:
             TypeError: ``puzzle`` is not a puzzle.
             ValueError: a bad ``max_attempts`` or ``seed``.
         """
-        return run_episode(self, puzzle, max_attempts, seed, **options)
+        return run_episode(self, puzzle, max_attempts, seed, progress=progress, verbose=verbose,
+                           **options)
