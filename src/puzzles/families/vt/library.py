@@ -1,7 +1,11 @@
 """The puzzle library: the 20 original Virtual Tools levels and their variations.
 
-Puzzles are stored in the project's own format under ``puzzles/families/vt/levels/``:
-``original/<Level>.json`` and ``variations/<Level>_<template>.json``.
+The levels are stored in the project's own format (:mod:`puzzles.spec`), not in the Virtual
+Tools level-file format (:mod:`puzzles.families.vt.format`): the ``vt`` of
+``puzzles/families/vt/levels/`` names the family. The folder holds ``original/<Level>.json`` and
+``variations/<Level>_<template>_<id>.json`` (its ``README.md`` says the same). A library file
+reads with :func:`puzzles.levels.load_level` like any level file; :func:`~puzzles.families.vt.
+format.write_vt_level` writes a level in the Virtual Tools format.
 """
 
 from __future__ import annotations
@@ -15,6 +19,7 @@ from puzzles.puzzle import Puzzle
 from puzzles.spec import PuzzleSpec, load_spec
 
 LIBRARY = Path(__file__).parent / "levels"
+"""The library's folder; its files are in the project's format, not the Virtual Tools one."""
 ORIGINAL_LEVELS = (
     "Basic",
     "Bridge",
