@@ -115,6 +115,15 @@ def test_output_errors_come_first_in_one_line(no_simulation, tmp_path, args, say
     assert not list(tmp_path.glob("x.*")) and not list(tmp_path.glob("run.*"))
 
 
+@pytest.mark.skipif(not Path("/proc/self").is_dir(), reason="needs Linux's /proc")
+@pytest.mark.parametrize("args", [["show", "Basic", "-o", "/proc/x.png"],
+                                  ["run", "Basic", *SOLVING, "--gif", "/proc/x.gif"]])
+def test_a_folder_nobody_writes_in_is_refused(no_simulation, args):
+    # /proc takes no new files even from root, for whom permission bits do not count
+    line = one_error_line(runner.invoke(puzzles_app, args))
+    assert f"{args[-1]}: cannot write it" in line
+
+
 def test_unwritable_existing_file_is_refused(no_simulation, tmp_path):
     locked = tmp_path / "locked.png"
     locked.write_bytes(b"old")
