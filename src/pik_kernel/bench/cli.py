@@ -146,6 +146,7 @@ def train_dynamics(
     puzzles: Annotated[int | None, typer.Option(
         min=2, help="Only the first N training puzzles (a smoke run).")] = None,
     jobs: Annotated[int, typer.Option(help="Processes that generate data (-1 = all).")] = 2,
+    threads: Annotated[int, typer.Option(min=1, help="Torch threads for training.")] = 2,
     ship: Annotated[bool, typer.Option(
         help="Copy the weights into the package (pik_kernel/data) with their checksum.")]
         = False,
@@ -163,7 +164,8 @@ def train_dynamics(
     try:
         summary = train_family(family, out, cache, replace(DataConfig(), actions=actions),
                                config=replace(TrainConfig(), epochs=epochs,
-                                              batch_size=batch_size, seed=seed),
+                                              batch_size=batch_size, seed=seed,
+                                              threads=threads),
                                puzzles=puzzles, n_jobs=jobs, ship=ship, progress=progress)
     except (ValueError, FileNotFoundError, KeyError) as err:
         raise _fail(str(err)) from None

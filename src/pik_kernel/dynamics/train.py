@@ -42,7 +42,9 @@ class TrainConfig:
         angle_weight: weight of the turn's squared error against the displacement's.
         seed: seeds the initial weights and each epoch's batch order.
         checkpoint_every: batches between checkpoints.
-        threads: torch CPU threads.
+        threads: torch CPU threads (on a machine shared with other work, 1 is often faster:
+            a thread that waits for a busy core stalls the other). A resumed run may use
+            another count (and another ``checkpoint_every``).
     """
 
     epochs: int = 40
@@ -181,6 +183,11 @@ def evaluate(model: DynamicsNetwork, data: TrainingSet, angle_weight: float = 0.
     return {"loss": sq / max(count, 1.0), "error_px": px / max(count, 1.0)}
 
 
+def _recipe(train_config: dict) -> dict:
+    r"""The settings a resumed run must share (threads and checkpoint spacing may change)."""
+    return {k: v for k, v in train_config.items() if k not in ("threads", "checkpoint_every")}
+
+
 def _save(obj: dict, path: Path) -> None:
     tmp = path.with_suffix(".tmp")
     torch.save(obj, tmp)
@@ -223,7 +230,7 @@ def train(train_set: TrainingSet, val_set: TrainingSet, out: Path,
     state = {"epoch": 0, "step": 0, "best": float("inf"), "best_model": None, "seconds": 0.0}
     if ckpt_path.exists():
         ck = torch.load(ckpt_path, weights_only=False)
-        if ck["network"] != asdict(network) or ck["train"] != asdict(config):
+        if ck["network"] != asdict(network) or _recipe(ck["train"]) != _recipe(asdict(config)):
             raise ValueError(f"{ckpt_path}: made with other settings ({ck['network']}, "
                              f"{ck['train']}); use another output folder")
         model.load_state_dict(ck["model"])
