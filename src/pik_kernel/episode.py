@@ -31,7 +31,7 @@ from typing import Any, Protocol, runtime_checkable
 import numpy as np
 
 from puzzles.actions import ActionError
-from puzzles.puzzle import Puzzle
+from puzzles.puzzle import Puzzle, check_instance
 from puzzles.rollout import Rollout
 from puzzles.score import score
 
@@ -159,11 +159,9 @@ def check_puzzle(puzzle: Any) -> Puzzle:
     Raises:
         TypeError: not a :class:`~puzzles.puzzle.Puzzle` (a name says how to load one).
     """
-    if isinstance(puzzle, Puzzle):
-        return puzzle
     hint = (f"; load it first, e.g. get_family('vt').load_puzzle({puzzle!r})"
             if isinstance(puzzle, str) else "")
-    raise TypeError(f"puzzle must be a puzzles.Puzzle, got {type(puzzle).__name__}{hint}")
+    return check_instance(puzzle, Puzzle, "puzzle", hint)
 
 
 def run_episode(agent: EpisodeAgent, puzzle: Puzzle, max_attempts: int = 10, seed: int = 0, *,

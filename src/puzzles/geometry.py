@@ -32,7 +32,12 @@ def area(vertices: Sequence[Sequence[float]]) -> float:
 
 
 def centroid(vertices: Sequence[Sequence[float]]) -> Point:
-    """Area centroid of a simple polygon, with the reference engine's order of operations."""
+    r"""Area centroid of a simple polygon, with the reference engine's order of operations.
+
+    Raises:
+        ValueError: the polygon encloses no area (as these float operations see it), so it has
+            no centroid.
+    """
     tsum = 0.0
     sx = sy = 0.0
     n = len(vertices)
@@ -43,8 +48,13 @@ def centroid(vertices: Sequence[Sequence[float]]) -> Point:
         tsum += cross
         sx += (x1 + x2) * cross
         sy += (y1 + y2) * cross
+    if tsum == 0:
+        raise ValueError("the points enclose no area, so they have no centroid")
     scale = 1 / (3 * tsum)
-    return (sx * scale, sy * scale)
+    cx, cy = sx * scale, sy * scale
+    if not (math.isfinite(cx) and math.isfinite(cy)):
+        raise ValueError("the points enclose too small an area for a finite centroid")
+    return (cx, cy)
 
 
 def is_convex(vertices: Sequence[Sequence[float]], tol: float = 1e-9) -> bool:

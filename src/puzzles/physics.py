@@ -7,6 +7,9 @@ limit, when bodies fall asleep, and what makes a placement legal (:class:`Placem
 engine knows no benchmark's values: a family defines its own (Virtual Tools:
 :data:`puzzles.families.vt.physics.VT_PHYSICS`) and a puzzle file may state them in its
 ``physics`` section (``docs/format.md``).
+
+Times are bounded (``docs/format.md``, "Bounds") so that a run is a finite amount of work: at
+most :data:`MAX_CLOCK_STEPS` clock steps of at most :data:`MAX_SUBSTEPS` physics steps.
 """
 
 from __future__ import annotations
@@ -14,12 +17,23 @@ from __future__ import annotations
 import math
 from typing import Literal
 
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import BaseModel, ConfigDict, Field, model_validator
 
-__all__ = ["Physics", "PlacementRule", "SUBSTEP_RULES"]
+__all__ = ["MAX_CLOCK_STEPS", "MAX_SUBSTEPS", "Physics", "PlacementRule", "SUBSTEP_RULES"]
 
 SUBSTEP_RULES = ("remainder", "exact")
 """The names :attr:`Physics.substep_rule` accepts."""
+
+MAX_CLOCK_STEP = 60.0
+"""Largest clock step (s)."""
+MAX_TIME = 3600.0
+"""Largest time limit of a run (clock s)."""
+MAX_CHECK_STEP = 1.0
+"""Largest placement check step (s)."""
+MAX_CLOCK_STEPS = 1_000_000
+"""Most clock steps in a run (``max_time / clock_step``)."""
+MAX_SUBSTEPS = 100_000
+"""Most physics steps in one clock step (:meth:`Physics.substeps`)."""
 
 
 class _Strict(BaseModel):
@@ -41,7 +55,7 @@ class PlacementRule(_Strict):
             (:attr:`~puzzles.rollout.Rollout.placed`).
     """
 
-    check_step: float = Field(gt=0, allow_inf_nan=False)
+    check_step: float = Field(gt=0, le=MAX_CHECK_STEP, allow_inf_nan=False)
     inside_world: bool = True
     sensors_block: bool = True
     name: str = Field(min_length=1)
@@ -64,17 +78,26 @@ class Physics(_Strict):
         placement: the legality rule of placements.
     """
 
-    clock_step: float = Field(gt=0, allow_inf_nan=False)
-    max_time: float = Field(gt=0, allow_inf_nan=False)
+    clock_step: float = Field(gt=0, le=MAX_CLOCK_STEP, allow_inf_nan=False)
+    max_time: float = Field(gt=0, le=MAX_TIME, allow_inf_nan=False)
     substep_rule: Literal["remainder", "exact"]
     sleep_threshold: float = Field(gt=0)
     placement: PlacementRule
+
+    @model_validator(mode="after")
+    def _check_run_length(self) -> Physics:
+        steps = self.max_time / self.clock_step
+        if steps > MAX_CLOCK_STEPS:
+            raise ValueError(f"max_time {self.max_time:g} / clock_step {self.clock_step:g} is "
+                             f"{steps:.3g} clock steps per run; at most {MAX_CLOCK_STEPS}")
+        return self
 
     def substeps(self, substep: float) -> list[float]:
         r"""The physics steps (s) of one clock step, for a world substep of ``substep`` s.
 
         Raises:
-            ValueError: ``substep`` is not a positive finite number.
+            ValueError: ``substep`` is not a positive finite number, or makes more than
+                :data:`MAX_SUBSTEPS` physics steps per clock step.
         """
         if not (math.isfinite(substep) and substep > 0):
             raise ValueError(f"world.substep must be a positive number, got {substep!r}")
@@ -84,6 +107,9 @@ class Physics(_Strict):
         else:  # the tolerance keeps 0.1 / 0.01 = 10.000000000000002 from losing a step
             n = int(math.floor(self.clock_step / substep + 1e-9))
             remainder = self.clock_step - n * substep
+        if n > MAX_SUBSTEPS:
+            raise ValueError(f"world.substep {substep:g} makes {n} physics steps per clock step "
+                             f"of {self.clock_step:g} s; at most {MAX_SUBSTEPS}")
         steps = [substep] * n
         if remainder / substep > 0.01:
             steps.append(remainder)

@@ -8,7 +8,6 @@ places for it. Illegal actions are never simulated.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable, Iterable
 from functools import cached_property
 from typing import Any
@@ -19,10 +18,49 @@ from pydantic import ValidationError
 from puzzles.actions import ActionSpace, ToolPlacementSpace
 from puzzles.physics import Physics
 from puzzles.rollout import ILLEGAL, Rollout, SettleRule, simulate
-from puzzles.spec import ANY, PuzzleSpec
+from puzzles.spec import ANY, MAX_COORDINATE, PuzzleSpec, format_errors
 from puzzles.world import Simulation, ToolProbe, resolve_physics
 
-__all__ = ["Puzzle"]
+__all__ = ["Puzzle", "check_instance"]
+
+
+def check_instance(value: Any, cls: type, name: str, hint: str = "") -> Any:
+    r"""``value`` if it is a ``cls``: the one type check of arguments such as a puzzle or a spec.
+
+    Args:
+        value: the argument.
+        cls: the class it must be.
+        name: the argument's name, for the message.
+        hint: appended to the message (e.g. how to get a ``cls``).
+
+    Raises:
+        TypeError: it is not (one line naming the argument, the class and the type given).
+    """
+    if isinstance(value, cls):
+        return value
+    raise TypeError(f"{name} must be a {cls.__module__.split('.')[0]}.{cls.__name__}, "
+                    f"got {type(value).__name__}{hint}")
+
+
+def with_overrides(physics: Physics, **changes: Any) -> Physics:
+    r"""``physics`` with the fields in ``changes`` replaced (``None``: kept), validated as a
+    puzzle file's ``physics`` section is: the same bounds (``docs/format.md``), and only real
+    numbers (not ``True``, not ``"5"``).
+
+    Raises:
+        ValueError: a value the section would refuse (one line naming the field and value).
+    """
+    changes = {k: v for k, v in changes.items() if v is not None}
+    if not changes:
+        return physics
+    try:
+        return Physics.model_validate({**dict(physics), **changes}, strict=True)
+    except ValidationError as err:
+        raise ValueError(f"Puzzle {format_errors(err)}") from None
+
+
+_SPEC_HINT = ("; load it first, e.g. puzzles.load_spec(path), or get the whole puzzle with "
+              "get_family('vt').load_puzzle(name)")
 
 
 class Puzzle:
@@ -39,25 +77,20 @@ class Puzzle:
             carry.
 
     Raises:
+        TypeError: ``spec`` is not a :class:`~puzzles.spec.PuzzleSpec`.
         ValueError: no physics (none given, none in the spec), or a ``max_time`` or
-            ``clock_step`` that is not a positive number (names the argument).
+            ``clock_step`` that is not a number within the bounds of ``docs/format.md``
+            (names the argument and the value).
     """
 
     def __init__(self, spec: PuzzleSpec, max_time: float | None = None,
                  clock_step: float | None = None,
                  action_space: Callable[[Puzzle], ActionSpace] = ToolPlacementSpace, *,
                  physics: Physics | None = None):
-        self.spec = spec
-        physics = resolve_physics(spec, physics)
-        changes = {k: v for k, v in (("max_time", max_time), ("clock_step", clock_step))
-                   if v is not None}
-        if changes:
-            try:
-                physics = Physics(**{**dict(physics), **changes})
-            except ValidationError as err:
-                e = err.errors()[0]
-                raise ValueError(f"Puzzle {e['loc'][0]}: {e['msg']}, got {e['input']!r}") from None
-        self.physics = physics
+        self.spec = check_instance(spec, PuzzleSpec, "spec", _SPEC_HINT if isinstance(spec, str)
+                                   else "")
+        self.physics = with_overrides(resolve_physics(spec, physics), max_time=max_time,
+                                      clock_step=clock_step)
         self._space_factory = action_space
 
     def __repr__(self) -> str:
@@ -90,7 +123,11 @@ class Puzzle:
         return self.spec.world.height
 
     def with_time_limit(self, max_time: float) -> Puzzle:
-        r"""The same puzzle (spec, physics, action space) with another time limit."""
+        r"""The same puzzle (spec, physics, action space) with another time limit.
+
+        Raises:
+            ValueError: ``max_time`` is not a number within the bounds (as :class:`Puzzle`).
+        """
         return Puzzle(self.spec, max_time=max_time, action_space=self._space_factory,
                       physics=self.physics)
 
@@ -126,8 +163,6 @@ class Puzzle:
         r"""Whether the action can be placed (as the physics' placement rule says: inside the
         world, overlapping nothing)."""
         p = self.action_space.placement(self.check_action(action))
-        if not (math.isfinite(p.x) and math.isfinite(p.y)):
-            return False
         return self.new_simulation().place_tool(p.parts, p.x, p.y)
 
     def legal_mask(self, actions: Iterable[Any]) -> np.ndarray:
@@ -141,15 +176,15 @@ class Puzzle:
         """
         space = self.action_space
         check, place, probes = space.check, space.placement, self._probes
-        # World.contains inlined as chained comparisons: this loop screens every candidate
-        # set, and a call per action would cost more than the comparisons themselves.
+        # World.contains (or, without it, spec.within_bounds) inlined as chained comparisons:
+        # this loop screens every candidate set, and a call per action would cost more than the
+        # comparisons themselves. They are False for NaN, so no finiteness test is needed.
         lo, w, h = ((0.0, self.width, self.height) if self.physics.placement.inside_world
-                    else (-math.inf, math.inf, math.inf))
-        isfinite = math.isfinite
+                    else (-MAX_COORDINATE, MAX_COORDINATE, MAX_COORDINATE))
         out = []
         for action in actions:
             parts, x, y = place(check(action))
-            ok = isfinite(x) and isfinite(y) and lo < x < w and lo < y < h
+            ok = lo < x < w and lo < y < h
             if ok:
                 probe = probes.get(id(parts))
                 ok = not (probe or self._probe(parts)).overlaps(x, y)
@@ -212,8 +247,6 @@ class Puzzle:
             on_build(sim)
         if a is not None:
             p = self.action_space.placement(a, spec)
-            if not (math.isfinite(p.x) and math.isfinite(p.y)):
-                return Rollout(a, ILLEGAL)
             if not sim.place_tool(p.parts, p.x, p.y):
                 return Rollout(a, ILLEGAL)
         return simulate(sim, self.max_time, a, record, settle=settle)

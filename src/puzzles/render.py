@@ -76,6 +76,20 @@ def to_rgba(color: Any, alpha: float = 1.0) -> RGBA | None:
     return (rgb[0], rgb[1], rgb[2], int(round(a * alpha)))
 
 
+def check_color(color: Any) -> Any:
+    r"""``color`` itself if :func:`to_rgba` can draw it (the check puzzle files get at load).
+
+    Raises:
+        ValueError: a colour drawing does not know (names it).
+    """
+    try:
+        to_rgba(color)
+    except (ValueError, TypeError, IndexError):
+        raise ValueError(f"unknown colour {color!r}: use a Virtual Tools colour word, a Pillow "
+                         "colour name ('#rrggbb' too), 'none' or an RGB(A) list") from None
+    return color
+
+
 def _lighter(c: RGBA) -> RGBA:
     """The reference engine's ball 'window' colour: 60 % of the way to white."""
     return (*(int((3 * v + 510) / 5) for v in c[:3]), c[3])

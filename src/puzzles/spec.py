@@ -5,6 +5,10 @@ runs under (:class:`~puzzles.physics.Physics`), an ordered list of objects, no-p
 goal condition and its tools. Loading validates every field; errors name the file and the field
 (see :func:`load_spec`). The format is documented in ``docs/format.md``.
 
+Every number that reaches the physics engine is finite and within the bounds below
+(``docs/format.md``, "Bounds"): Chipmunk aborts the interpreter on a mass or moment that is not
+positive and finite, and numbers this large never make sense in a pixel world of this kind.
+
 The scene objects know their own geometry: :meth:`~_Shape.control_points`,
 :meth:`~_Shape.centroid` (the engine's body position), :meth:`~_Shape.bounds` and
 :meth:`~_Shape.mapped` / :meth:`~_Shape.translated`; the world knows its inside
@@ -14,37 +18,75 @@ The scene objects know their own geometry: :meth:`~_Shape.control_points`,
 from __future__ import annotations
 
 import json
-import math
 from collections.abc import Callable
 from pathlib import Path
 from typing import Annotated, Any, Literal, Union
 
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
+from pydantic import (
+    AfterValidator,
+    BaseModel,
+    ConfigDict,
+    Field,
+    ValidationError,
+    field_validator,
+    model_validator,
+)
 
 from puzzles import geometry
 from puzzles.physics import Physics
 
-Vec2 = tuple[float, float]
-Color = Union[str, tuple[int, int, int], tuple[int, int, int, int]]  # noqa: UP007 (pydantic)
+MAX_COORDINATE = 1e6
+"""Largest magnitude of a coordinate (px); also the largest world size and object size."""
+MAX_DENSITY = 1e6
+"""Largest density."""
+MAX_FRICTION = 100.0
+"""Largest friction coefficient."""
+MAX_ELASTICITY = 100.0
+"""Largest elasticity."""
+MAX_GRAVITY = 1e6
+"""Largest gravity (px/s^2)."""
+SUBSTEP_RANGE = (1e-6, 1.0)
+"""Smallest and largest physics substep (s)."""
+
+Coordinate = Annotated[float, Field(ge=-MAX_COORDINATE, le=MAX_COORDINATE, allow_inf_nan=False)]
+Vec2 = tuple[Coordinate, Coordinate]
+Length = Annotated[float, Field(gt=0, le=MAX_COORDINATE, allow_inf_nan=False)]
+Density = Annotated[float, Field(ge=0, le=MAX_DENSITY, allow_inf_nan=False)]
+Friction = Annotated[float, Field(ge=0, le=MAX_FRICTION, allow_inf_nan=False)]
+Elasticity = Annotated[float, Field(ge=0, le=MAX_ELASTICITY, allow_inf_nan=False)]
+Channel = Annotated[int, Field(ge=0, le=255)]
+
+
+def _drawable_color(color: Any) -> Any:
+    # Imported here: the renderer imports this module (and Pillow); the check is the one drawing
+    # applies, so that a colour that loads is a colour that draws.
+    from puzzles.render import check_color
+
+    return check_color(color)
+
+
+Color = Annotated[
+    Union[str, tuple[Channel, Channel, Channel], tuple[Channel, Channel, Channel, Channel]],  # noqa: UP007 (pydantic)
+    AfterValidator(_drawable_color),
+]
 
 
 class PuzzleFormatError(ValueError):
     """A puzzle file or dictionary that does not describe a valid puzzle."""
 
 
-def _finite_point(p: Vec2) -> Vec2:
-    if not all(math.isfinite(c) for c in p):
-        raise ValueError(f"coordinates must be finite, got {p}")
-    return p
+def within_bounds(x: float, y: float) -> bool:
+    r"""Whether ``(x, y)`` lies strictly within ``MAX_COORDINATE`` of the origin on both axes
+    (``False`` for NaN): where a body may be placed."""
+    return -MAX_COORDINATE < x < MAX_COORDINATE and -MAX_COORDINATE < y < MAX_COORDINATE
 
 
 def _convex_polygon(vertices: list[Vec2]) -> list[Vec2]:
-    for v in vertices:
-        _finite_point(v)
     if len(vertices) < 3:
         raise ValueError(f"a polygon needs at least 3 vertices, got {len(vertices)}")
     if not geometry.is_convex(vertices):
         raise ValueError("polygon is not convex (or has zero area)")
+    geometry.centroid(vertices)  # raises on an area too small for the centroid to exist
     return vertices
 
 
@@ -55,9 +97,9 @@ class _Strict(BaseModel):
 class Defaults(_Strict):
     """Material defaults for objects that do not set their own."""
 
-    density: float = Field(1.0, ge=0)
-    friction: float = Field(0.5, ge=0)
-    elasticity: float = Field(0.5, ge=0)
+    density: Density = 1.0
+    friction: Friction = 0.5
+    elasticity: Elasticity = 0.5
 
 
 class World(_Strict):
@@ -67,10 +109,10 @@ class World(_Strict):
     fill in the game's values).
     """
 
-    width: float = Field(gt=0, allow_inf_nan=False)
-    height: float = Field(gt=0, allow_inf_nan=False)
-    gravity: float = Field(ge=0, allow_inf_nan=False)
-    substep: float = Field(gt=0, allow_inf_nan=False)
+    width: Length
+    height: Length
+    gravity: float = Field(ge=0, le=MAX_GRAVITY, allow_inf_nan=False)
+    substep: float = Field(ge=SUBSTEP_RANGE[0], le=SUBSTEP_RANGE[1], allow_inf_nan=False)
     defaults: Defaults = Defaults()
 
     def contains(self, x: Any, y: Any) -> Any:
@@ -118,9 +160,9 @@ class _Shape(_Strict):
 class _Body(_Shape):
     name: str = Field(min_length=1)
     dynamic: bool = False
-    density: float | None = Field(None, ge=0)
-    friction: float | None = Field(None, ge=0)
-    elasticity: float | None = Field(None, ge=0)
+    density: Density | None = None
+    friction: Friction | None = None
+    elasticity: Elasticity | None = None
     color: Color = "black"
 
 
@@ -129,9 +171,7 @@ class Ball(_Body):
 
     kind: Literal["ball"] = "ball"
     center: Vec2
-    radius: float = Field(gt=0)
-
-    _check_center = field_validator("center")(_finite_point)
+    radius: Length
 
     def control_points(self) -> list[Vec2]:
         return [self.center]
@@ -199,9 +239,7 @@ class Segment(_Body):
     kind: Literal["segment"] = "segment"
     a: Vec2
     b: Vec2
-    width: float = Field(gt=0)
-
-    _check_ends = field_validator("a", "b")(_finite_point)
+    width: Length
 
     def control_points(self) -> list[Vec2]:
         return [self.a, self.b]
@@ -218,14 +256,13 @@ class Container(_Body):
 
     kind: Literal["container"] = "container"
     points: list[Vec2] = Field(min_length=2)
-    wall_width: float = Field(gt=0)
+    wall_width: Length
     inner_color: Color | None = None
 
     @field_validator("points")
     @classmethod
     def _check_points(cls, points: list[Vec2]) -> list[Vec2]:
-        for p in points:
-            _finite_point(p)
+        geometry.centroid(points)  # the inside is a goal region: the points must enclose an area
         return points
 
     def control_points(self) -> list[Vec2]:
@@ -397,15 +434,27 @@ _REMEDY = {
 }
 
 
-def _format_errors(err: ValidationError) -> str:
-    lines = []
-    for e in err.errors():
-        loc = ".".join(str(p) for p in e["loc"])
-        msg = e["msg"]
-        if e["type"] == "missing" and e["loc"] and e["loc"][0] in _REMEDY:
-            msg += f" ({_REMEDY[e['loc'][0]]})"
-        lines.append(f"  {loc}: {msg}")
-    return "\n".join(lines)
+def _shown_input(error: dict) -> str:
+    """`` (got ...)`` for a short scalar input, so that the message names the value too."""
+    value = error.get("input")
+    if error["type"] == "missing" or not isinstance(value, (int, float, str)):
+        return ""
+    shown = repr(value)
+    return f" (got {shown})" if len(shown) <= 40 and shown not in error["msg"] else ""
+
+
+def _format_error(error: dict) -> str:
+    loc = ".".join(str(p) for p in error["loc"])
+    msg = error["msg"]
+    if error["type"] == "missing" and error["loc"] and error["loc"][0] in _REMEDY:
+        msg += f" ({_REMEDY[error['loc'][0]]})"
+    line = f"{loc}: {msg}" if loc else msg  # a model's own check has no field
+    return f"{line}{_shown_input(error)}".replace("\n", " ")
+
+
+def format_errors(err: ValidationError) -> str:
+    r"""A pydantic error on one line: ``field: message (got value)`` per error, ``; ``-separated."""
+    return "; ".join(_format_error(e) for e in err.errors())
 
 
 def parse_spec(data: dict, source: str = "<dict>") -> PuzzleSpec:
@@ -413,7 +462,7 @@ def parse_spec(data: dict, source: str = "<dict>") -> PuzzleSpec:
     try:
         return PuzzleSpec.model_validate(data)
     except ValidationError as err:
-        raise PuzzleFormatError(f"{source}: invalid puzzle:\n{_format_errors(err)}") from None
+        raise PuzzleFormatError(f"{source}: invalid puzzle: {format_errors(err)}") from None
 
 
 def read_json(path: str | Path) -> dict:

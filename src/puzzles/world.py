@@ -7,6 +7,10 @@ float-accumulated clock by ``physics.clock_step`` and runs the substeps of
 ``physics.substep_rule``; goal timers read that clock; a placement is checked as
 ``physics.placement`` says (with Virtual Tools' rule the space is stepped by a hair before each
 part's overlap test, as the reference does).
+
+Chipmunk aborts the interpreter on a body whose mass or moment is not positive and finite;
+the spec's bounds keep them finite, and every body's mass and moment is checked here before it
+reaches Chipmunk (:class:`~puzzles.spec.PuzzleFormatError` naming the object otherwise).
 """
 
 from __future__ import annotations
@@ -21,7 +25,7 @@ from pymunk._chipmunk import lib as _cp
 from puzzles import geometry
 from puzzles.goals import GoalTracker, make_tracker
 from puzzles.physics import Physics
-from puzzles.spec import PuzzleSpec
+from puzzles.spec import PuzzleFormatError, PuzzleSpec, within_bounds
 
 COLTYPE_SOLID = 100
 COLTYPE_SENSOR = 101
@@ -98,6 +102,38 @@ def _sensor(body: pm.Body, vertices, name: str, coltype: int) -> pm.Shape:
     return shape
 
 
+def _mass_error(puzzle: str, name: str, what: str) -> PuzzleFormatError:
+    return PuzzleFormatError(f"puzzle {puzzle!r}: object {name!r} {what}; give it a density "
+                             "and size whose mass and moment are positive finite numbers")
+
+
+def _checked_body(puzzle: str, name: str, mass: float, moment: float) -> pm.Body:
+    r"""A dynamic pymunk body, once its mass and moment are known to be positive and finite
+    (Chipmunk aborts the interpreter otherwise).
+
+    Raises:
+        PuzzleFormatError: they are not (names the puzzle and the object).
+    """
+    for what, value in (("mass", mass), ("moment of inertia", moment)):
+        if not (0 < value < math.inf):
+            raise _mass_error(puzzle, name, f"has {what} {value!r}")
+    return pm.Body(mass, moment)
+
+
+def _is_static(puzzle: str, name: str, density: float, mass: float) -> bool:
+    r"""Whether an object is static: its mass is 0, and so is its density (a positive density
+    whose mass rounds to 0 would silently pin the object in place).
+
+    Raises:
+        PuzzleFormatError: a positive density gives a mass of 0.
+    """
+    if mass != 0:
+        return False
+    if density != 0:
+        raise _mass_error(puzzle, name, f"of density {density!r} has mass 0")
+    return True
+
+
 def resolve_physics(spec: PuzzleSpec, physics: Physics | None) -> Physics:
     r"""``physics``, else the spec's own.
 
@@ -161,6 +197,9 @@ class Simulation:
         elasticity = obj.elasticity if obj.elasticity is not None else d.elasticity
         return density, friction, elasticity
 
+    def _body(self, name: str, mass: float, moment: float) -> pm.Body:
+        return _checked_body(self.spec.name, name, mass, moment)
+
     def _add_object(self, obj) -> Entity:
         if obj.kind == "goal":
             sensor = _sensor(self._static, obj.vertices, obj.name, COLTYPE_SENSOR)
@@ -171,7 +210,7 @@ class Simulation:
     def _add_poly(self, obj, density, friction, elasticity, coltype=COLTYPE_SOLID) -> Entity:
         verts = [(float(x), float(y)) for x, y in obj.vertices]
         mass = density * geometry.area(verts)
-        if mass == 0:
+        if _is_static(self.spec.name, obj.name, density, mass):
             shape = _shape_common(
                 pm.Poly(self._static, verts), obj.name, friction, elasticity, coltype
             )
@@ -179,7 +218,7 @@ class Simulation:
             return Entity(obj.name, "poly", None, [shape])
         cx, cy = geometry.centroid(verts)
         local = [(x - cx, y - cy) for x, y in verts]
-        body = pm.Body(mass, pm.moment_for_poly(mass, local))
+        body = self._body(obj.name, mass, pm.moment_for_poly(mass, local))
         shape = _shape_common(pm.Poly(body, local), obj.name, friction, elasticity, coltype)
         body.position = (cx, cy)
         self.space.add(body, shape)
@@ -188,13 +227,13 @@ class Simulation:
     def _add_ball(self, obj, density, friction, elasticity) -> Entity:
         r = float(obj.radius)
         mass = density * math.pi * r * r
-        if mass == 0:
+        if _is_static(self.spec.name, obj.name, density, mass):
             shape = _shape_common(
                 pm.Circle(self._static, r, tuple(obj.center)), obj.name, friction, elasticity
             )
             self.space.add(shape)
             return Entity(obj.name, "ball", None, [shape])
-        body = pm.Body(mass, pm.moment_for_circle(mass, 0, r))
+        body = self._body(obj.name, mass, pm.moment_for_circle(mass, 0, r))
         shape = _shape_common(pm.Circle(body, r, (0, 0)), obj.name, friction, elasticity)
         body.position = tuple(obj.center)
         self.space.add(body, shape)
@@ -205,7 +244,7 @@ class Simulation:
         (ax, ay), (bx, by) = obj.a, obj.b
         length = math.hypot(bx - ax, by - ay)
         mass = density * r * (math.pi * r + 2 * length)
-        if mass == 0:
+        if _is_static(self.spec.name, obj.name, density, mass):
             shape = _shape_common(
                 pm.Segment(self._static, obj.a, obj.b, r), obj.name, friction, elasticity
             )
@@ -213,7 +252,7 @@ class Simulation:
             return Entity(obj.name, "segment", None, [shape])
         mx, my = (ax + bx) / 2.0, (ay + by) / 2.0
         v1, v2 = (ax - mx, ay - my), (bx - mx, by - my)
-        body = pm.Body(mass, pm.moment_for_segment(mass, v1, v2, 0))
+        body = self._body(obj.name, mass, pm.moment_for_segment(mass, v1, v2, 0))
         shape = _shape_common(pm.Segment(body, v1, v2, r), obj.name, friction, elasticity)
         body.position = (mx, my)
         self.space.add(body, shape)
@@ -239,7 +278,7 @@ class Simulation:
         moment = 0.0
         for a, verts, off in zip(rigid.areas, rigid.locals, rigid.offsets, strict=True):
             moment += pm.moment_for_poly(density * a, verts, off)
-        body = pm.Body(sum(rigid.areas) * density, moment)
+        body = self._body(name, sum(rigid.areas) * density, moment)
         self.space.add(body)
         shapes = []
         for verts in rigid.parts:
@@ -262,8 +301,8 @@ class Simulation:
             area += larea
             moment += pm.moment_for_segment(larea * density, (x1, y1), (x2, y2), 0)
         body = None
-        if density * area != 0:
-            body = pm.Body(density * area, moment)
+        if not _is_static(self.spec.name, obj.name, density, density * area):
+            body = self._body(obj.name, density * area, moment)
             self.space.add(body)
         owner = body or self._static
         shapes = []
@@ -332,7 +371,9 @@ class Simulation:
     def place_tool(self, parts: Sequence[Sequence[Sequence[float]]], x: float, y: float) -> bool:
         r"""Place a tool (convex parts relative to the placement point) if legal.
 
-        Legal as the physics' placement rule says (inside the world, overlapping nothing).
+        Legal as the physics' placement rule says (inside the world, overlapping nothing), and
+        only strictly within ``MAX_COORDINATE`` of the origin (:func:`~puzzles.spec.within_bounds`:
+        not NaN, not infinite, not so far out that the body's mass is lost to rounding).
 
         Returns:
             Whether the placement was legal; only then is the tool added, as a dynamic compound
@@ -341,7 +382,7 @@ class Simulation:
         """
         rule = self.physics.placement
         w = self.spec.world
-        if rule.inside_world and not w.contains(x, y):
+        if not within_bounds(x, y) or (rule.inside_world and not w.contains(x, y)):
             return False
         placed = [geometry.translate(p, x, y) for p in parts]
         if any(self.overlaps(p) for p in placed):

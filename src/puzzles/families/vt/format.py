@@ -6,6 +6,9 @@ A level file has top-level ``world``, ``tools``, ``toolNames`` and ``sucText``; 
 ``gcond`` and optionally ``white`` (placement hints). Missing ``dims``, ``gravity`` and ``bts``
 take the game's values (:data:`~puzzles.families.vt.physics.VT_WORLD`), and a loaded level runs
 under :data:`~puzzles.families.vt.physics.VT_PHYSICS` (the file format has no field for it).
+
+Reading validates as :func:`~puzzles.spec.parse_spec` does (the same bounds, ``docs/format.md``):
+every error is a :class:`~puzzles.spec.PuzzleFormatError` naming the file and the field.
 """
 
 from __future__ import annotations
@@ -21,7 +24,6 @@ from puzzles.spec import (
     PuzzleFormatError,
     PuzzleSpec,
     Touch,
-    World,
     parse_spec,
     read_json,
 )
@@ -58,12 +60,29 @@ class _Fields:
                 f"{self.source}: field '{self._at(key)}' must be a number, got {value!r}"
             ) from None
 
+    def numbers(self, key: str, default: list[float]) -> list[float]:
+        r"""A list of as many numbers as ``default`` has (which it is when the field is missing)."""
+        values = self.data.get(key, default)
+        if not isinstance(values, list) or len(values) != len(default):
+            raise PuzzleFormatError(f"{self.source}: field '{self._at(key)}' must be a list of "
+                                    f"{len(default)} numbers, got {values!r}")
+        items = _Fields(dict(enumerate(values)), self.source, self._at(key))
+        return [items.number(i) for i in range(len(values))]
+
+    def names(self, key: str, default: Any = None) -> list[str]:
+        r"""A list of names (strings)."""
+        values = self[key] if default is None else self.data.get(key, default)
+        if not (isinstance(values, list) and all(isinstance(v, str) for v in values)):
+            raise PuzzleFormatError(f"{self.source}: field '{self._at(key)}' must be a list of "
+                                    f"names, got {values!r}")
+        return values
+
     def _at(self, key: str) -> str:
         return f"{self.path}.{key}" if self.path else key
 
 
-def _object_entry(name: str, o: _Fields, defaults: Defaults) -> dict:
-    density = o.number("density", defaults.density)
+def _object_entry(name: str, o: _Fields, default_density: float) -> dict:
+    density = o.number("density", default_density)
     common: dict[str, Any] = {
         "name": name,
         "dynamic": density != 0,
@@ -112,7 +131,7 @@ def _goal_entry(g: _Fields) -> dict:
         return {
             "kind": "in_goal",
             "goal": g["goal"],
-            "objects": list(g["objlist"]),
+            "objects": g.names("objlist"),
             "duration": duration,
         }
     if kind == "AnyInGoal":
@@ -120,7 +139,7 @@ def _goal_entry(g: _Fields) -> dict:
             "kind": "in_goal",
             "goal": g["goal"],
             "any_object": True,
-            "exclude": list(g.get("exclusions", [])),
+            "exclude": g.names("exclusions", []),
             "duration": duration,
         }
     if kind == "SpecificTouch":
@@ -135,33 +154,33 @@ def from_vt_dict(data: dict, name: str, source: str = "<dict>") -> PuzzleSpec:
     top = _Fields(data, source, "")
     w = top.sub("world")
     d = w.sub("defaults") if "defaults" in w else _Fields({}, source, "world.defaults")
-    defaults = Defaults(
-        density=d.number("density", 1),
-        friction=d.number("friction", 0.5),
-        elasticity=d.number("elasticity", 0.5),
-    )
-    dims = w.get("dims", [VT_WORLD["width"], VT_WORLD["height"]])
-    world = World(
-        width=dims[0],
-        height=dims[1],
-        gravity=w.number("gravity", VT_WORLD["gravity"]),
-        substep=w.number("bts", VT_WORLD["substep"]),
-        defaults=defaults,
-    )
+    defaults = {
+        "density": d.number("density", 1),
+        "friction": d.number("friction", 0.5),
+        "elasticity": d.number("elasticity", 0.5),
+    }
+    width, height = w.numbers("dims", [VT_WORLD["width"], VT_WORLD["height"]])
+    world = {  # validated with the rest by parse_spec, so that errors name the file
+        "width": width,
+        "height": height,
+        "gravity": w.number("gravity", VT_WORLD["gravity"]),
+        "substep": w.number("bts", VT_WORLD["substep"]),
+        "defaults": defaults,
+    }
     objs = w.sub("objects")
-    objects = [_object_entry(n, objs.sub(n), defaults) for n in objs.data]
+    objects = [_object_entry(n, objs.sub(n), defaults["density"]) for n in objs.data]
     blocks = w.sub("blocks") if "blocks" in w else _Fields({}, source, "world.blocks")
     zones = [
         {"name": n, "vertices": b["vertices"], "color": b.get("color", "grey")}
         for n, b in ((n, blocks.sub(n)) for n in blocks.data)
     ]
     tools = top.sub("tools")
-    order = top.get("toolNames", list(tools.data))
+    order = top.names("toolNames", list(tools.data))
     hints = w.sub("white").get("vertices", []) if "white" in w else []
     spec = {
         "name": name,
         "description": top.get("sucText", ""),
-        "world": world.model_dump(),
+        "world": world,
         "physics": VT_PHYSICS.model_dump(),
         "objects": objects,
         "zones": zones,
