@@ -237,3 +237,15 @@ def test_refresh_draws_fresh_candidates_before_each_later_attempt(monkeypatch):
     CausalPIKAgent(CausalPIKConfig.of(num_candidates=16, prior_candidates=4)).solve(
         load_puzzle("Chaining"), max_attempts=3, seed=0)
     assert skips == [0]
+
+
+def test_network_effects_follow_a_cast_of_the_gp_they_sit_in(basic, small_weights):
+    from pik_kernel.effects import CachedEffects
+
+    net, _ = load_network(small_weights)
+    model = NetworkEffects(basic, network=net)
+    X = TensorActionSpace(basic).sobol_candidates(16, seed=2)[1]
+    before = model(X)
+    CachedEffects(model).double()  # what SingleTaskGP(...).to(float64) does to its kernel
+    assert next(net.parameters()).dtype == torch.float64
+    torch.testing.assert_close(model(X), before, atol=1e-5, rtol=1e-4)

@@ -193,6 +193,9 @@ class NetworkEffects(nn.Module):
             xy = torch.tensor([(p.x, p.y) for p in placements],
                               dtype=torch.float64).reshape(m, 2)
         g = self.bank.graph(torch.zeros(m, dtype=torch.long), shapes, xy)
+        # The network may have been cast since (e.g. with the GP it sits in, to float64).
+        dtype = next(self.network.parameters()).dtype
+        g = type(g)(*(t.to(dtype) if t.is_floating_point() else t for t in g))
         pred = self.network(g).double()  # m x N x steps x 3
         self.predictions += m
         zero = torch.zeros(m, g.centre.shape[1], 1, 3, dtype=torch.float64)
