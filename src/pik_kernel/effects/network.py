@@ -138,7 +138,7 @@ class NetworkEffects(nn.Module):
         self._start = torch.tensor(np.array([_box_centre(p, r) for p, r in
                                              zip(scene.points, scene.pads)]) + scene.centre,
                                    dtype=torch.float64)  # D x 2 box centres at t = 0
-        self._shapes: dict[int, ToolShape] = {}
+        self._shapes: dict[int, tuple[ToolShape, np.ndarray]] = {}
         self.predictions = 0
         self.differentiable = self._point_encoding()
 
@@ -167,10 +167,12 @@ class NetworkEffects(nn.Module):
     def extra_repr(self) -> str:
         return f"{self.puzzle.name!r}, D={self.num_objects}, s={self.effect_dim}"
 
-    def _shape(self, parts) -> ToolShape:
+    def _shape(self, parts) -> tuple[ToolShape, np.ndarray]:
+        r"""The placed body's shape and its box centre relative to the placement point."""
         key = id(parts)
         if key not in self._shapes:
-            self._shapes[key] = tool_shape(parts)
+            s = tool_shape(parts)
+            self._shapes[key] = (s, _box_centre(s.points, s.pads) + s.offset)
         return self._shapes[key]
 
     def trajectories(self, actions: Sequence[Any], xy: Tensor | None = None
@@ -188,7 +190,7 @@ class NetworkEffects(nn.Module):
         """
         m, D = len(actions), self.num_objects
         placements = [self.space.placement(a) for a in actions]
-        shapes = [self._shape(p.parts) for p in placements]
+        shapes, box = zip(*(self._shape(p.parts) for p in placements)) if m else ((), ())
         if xy is None:
             xy = torch.tensor([(p.x, p.y) for p in placements],
                               dtype=torch.float64).reshape(m, 2)
@@ -200,8 +202,7 @@ class NetworkEffects(nn.Module):
         self.predictions += m
         zero = torch.zeros(m, g.centre.shape[1], 1, 3, dtype=torch.float64)
         pred = torch.cat([zero, pred], 2)  # step 0: no displacement
-        start_tool = torch.tensor(np.array([_box_centre(s.points, s.pads) + s.offset
-                                            for s in shapes]), dtype=torch.float64) + xy.double()
+        start_tool = torch.tensor(np.array(box), dtype=torch.float64).reshape(m, 2) + xy.double()
         objects = self._start[None, None] + pred[:, :D, :, :2].transpose(1, 2) * UNIT
         tool = start_tool[:, None] + pred[:, -1, :, :2] * UNIT
         angles = pred[:, :D, :, 2].transpose(1, 2)
