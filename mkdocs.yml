@@ -24,6 +24,7 @@ nav:
       - Puzzle format: format.md
       - The engine: engine.md
       - The kernel: kernel.md
+      - The dynamics network: dynamics.md
       - Agents and the benchmark: agents.md
       - Results: results.md
       - The API in one page: api.md
