@@ -26,7 +26,8 @@ from pik_kernel.action_space import TensorActionSpace
 from pik_kernel.dynamics.network import UNIT, DynamicsNetwork
 from pik_kernel.dynamics.scene import SceneBank, ToolShape, puzzle_scene, tool_shape
 from pik_kernel.dynamics.weights import load_network
-from pik_kernel.effects.simulator import EffectParams, scaled_effects
+from pik_kernel.effects.protocol import freeze_module
+from pik_kernel.effects.simulator import EffectParams, model_inputs, scaled_effects
 from puzzles import Puzzle
 
 __all__ = ["NetworkEffects", "effects_from_tracks"]
@@ -116,16 +117,10 @@ class NetworkEffects(nn.Module):
         super().__init__()
         if network is None:
             network, _ = load_network(weights)
-        self.network = network.eval()
-        for w in self.network.parameters():
-            w.requires_grad_(False)
+        self.network = freeze_module(network)
         self.puzzle = puzzle
-        self.space = space if space is not None else TensorActionSpace(puzzle)
-        self.params = params if params is not None else EffectParams()
-        self.objects = list(puzzle.dynamic_objects())
+        self.space, self.params, self.objects = model_inputs(puzzle, space, params)
         self.num_objects = len(self.objects)
-        if self.num_objects == 0:
-            raise ValueError(f"puzzle {puzzle.name!r} has no dynamic objects")
         self.step = float(puzzle.clock_step)
         need = self.params.sim_time if self.params.sim_time is not None else puzzle.max_time
         steps = network.config.steps

@@ -228,6 +228,18 @@ def scaled_effects(rollout: Rollout, object_names: Sequence[str],
 
 
 
+def model_inputs(puzzle: Puzzle, space: TensorActionSpace | None,
+                 params: EffectParams | None) -> tuple[TensorActionSpace, EffectParams, list[str]]:
+    r"""What every effect model of a puzzle starts from: its action space (default the
+    puzzle's), the effect definition (default :class:`EffectParams`) and the ``D`` dynamic
+    objects (at least one, or a ``ValueError`` naming the puzzle)."""
+    objects = list(puzzle.dynamic_objects())
+    if not objects:
+        raise ValueError(f"puzzle {puzzle.name!r} has no dynamic objects")
+    return (space if space is not None else TensorActionSpace(puzzle),
+            params if params is not None else EffectParams(), objects)
+
+
 def _simulate_chunk(model: SimulatorEffects, actions: list[Action]) -> np.ndarray:
     """Scaled effects of legal actions, in a worker process."""
     if not actions:
@@ -276,12 +288,8 @@ class SimulatorEffects:
         self.puzzle = puzzle
         self.n_jobs = int(n_jobs)
         self.parallel_min = int(parallel_min)
-        self.space = space if space is not None else TensorActionSpace(puzzle)
-        self.params = params if params is not None else EffectParams()
-        self.objects = list(puzzle.dynamic_objects())
+        self.space, self.params, self.objects = model_inputs(puzzle, space, params)
         self.num_objects = len(self.objects)
-        if self.num_objects == 0:
-            raise ValueError(f"puzzle {puzzle.name!r} has no dynamic objects")
         if max_time is None:
             max_time = self.params.sim_time if self.params.sim_time is not None else \
                 puzzle.max_time
