@@ -1,7 +1,7 @@
 """The published SSUP's first attempts, replayed in our engine, against our agents' first attempts.
 
     python benchmarks/published_first_attempts.py [--reference ../shared/reference]
-        [--results docs/results/vt-ssup.jsonl.gz docs/results/vt-causal-pik.jsonl.gz]
+        [--results docs/results/vt-ssup.jsonl.gz docs/results/vt-causal-pik-oracle.jsonl.gz]
 
 Reads the first attempt of every published SSUP run (``ssup_full.csv`` of
 virtual-tools-backbone), runs each placement once in our (exact) engine and prints, per level,
@@ -51,7 +51,7 @@ def main() -> None:
     ap.add_argument("--reference", type=Path, default=reference_dir())
     ap.add_argument("--results", type=Path, nargs="*",
                     default=[Path("docs/results/vt-ssup.jsonl.gz"),
-                             Path("docs/results/vt-causal-pik.jsonl.gz")])
+                             Path("docs/results/vt-causal-pik-oracle.jsonl.gz")])
     args = ap.parse_args()
     if args.reference is None or not (args.reference / SSUP_CSV).is_file():
         raise SystemExit(f"no {SSUP_CSV} under --reference {args.reference}")

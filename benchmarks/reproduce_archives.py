@@ -19,7 +19,8 @@ from pik_kernel.bench import read_results
 from pik_kernel.bench.reproduce import replay_all, select
 
 ARCHIVE = Path(__file__).resolve().parents[1] / "docs" / "results"
-DEFAULT_LABELS = {"causal-pik": 2, "rbf": 2, "ssup": 2, "random": 2, "causal-pik-paper": 1}
+DEFAULT_LABELS = {"causal-pik": 2, "causal-pik-oracle": 2, "rbf": 2, "ssup": 2, "random": 2,
+                  "causal-pik-paper": 1}
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -5,6 +5,8 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 .venv/bin/pik-bench vt --agent causal-pik --runs 50 --out results/vt-causal-pik.jsonl --no-progress
+.venv/bin/pik-bench vt --agent causal-pik --label causal-pik-oracle --runs 50 --no-progress \
+  --config '{"effects": {"model": "simulator"}}' --out results/vt-causal-pik-oracle.jsonl
 for agent in rbf ssup random causal-pik-paper rbf-paper; do
   .venv/bin/pik-bench vt --agent "$agent" --runs 25 --out "results/vt-$agent.jsonl" --no-progress
 done

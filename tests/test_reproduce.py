@@ -11,7 +11,7 @@ from pik_kernel.bench.reproduce import replay, select
 ARCHIVE = Path(__file__).resolve().parents[1] / "docs" / "results"
 CASES = [("random", 0, "Basic"), ("random", 1, "Towers_A"), ("ssup", 0, "Basic"),
          ("ssup", 1, "Catapult"), ("causal-pik", 0, "Basic"), ("rbf", 0, "Basic"),
-         ("causal-pik-paper", 0, "Gap"), ("causal-pik-net", 0, "Catapult")]
+         ("causal-pik-paper", 0, "Gap"), ("causal-pik-oracle", 0, "Catapult")]
 
 
 @pytest.mark.parametrize(("label", "seed", "level"), CASES)

@@ -59,7 +59,7 @@ def _check(path: Path, required: bool) -> None:
             raise WeightsError(f"{sums}: checksum file missing; rebuild the weights with "
                                f"`{REPRODUCE.format(family=path.stem.split('-', 1)[-1])}`")
         return
-    expected = sums.read_text().split()[0] if sums.read_text().strip() else ""
+    expected = (sums.read_text().split() or [""])[0]
     actual = sha256(path)
     if actual != expected:
         raise WeightsError(f"{path}: checksum mismatch (file {actual[:12]}..., expected "
