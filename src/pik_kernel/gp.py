@@ -28,6 +28,7 @@ from collections.abc import Callable, Iterator, Mapping
 from contextlib import ExitStack, contextmanager
 
 import gpytorch
+import linear_operator
 import numpy as np
 from botorch.exceptions.errors import ModelFittingError
 from botorch.exceptions.warnings import InputDataWarning, OptimizationWarning
@@ -63,10 +64,19 @@ def quiet() -> Iterator[None]:
 
 @contextmanager
 def robust_retry(robust: bool, jitter: float) -> Iterator[None]:
-    r"""The numerical settings of a fit and its posterior: :func:`quiet`, plus
-    ``cholesky_jitter(jitter)`` (float and double) when ``robust``."""
+    r"""The numerical settings of a fit and its posterior: :func:`quiet`, gpytorch's and
+    linear_operator's input checks off, plus ``cholesky_jitter(jitter)`` (float and double)
+    when ``robust``.
+
+    The checks (e.g. that an exact GP in training mode is called on its own training inputs,
+    with a ``torch.equal`` per call) hold by construction here, since the models are fitted by
+    ``fit_gpytorch_mll``; skipping them changes no value, only the time of every
+    marginal-likelihood evaluation.
+    """
     with ExitStack() as stack:
         stack.enter_context(quiet())
+        stack.enter_context(gpytorch.settings.debug(False))
+        stack.enter_context(linear_operator.settings.debug(False))
         if robust:
             stack.enter_context(gpytorch.settings.cholesky_jitter(
                 float_value=jitter, double_value=jitter))
