@@ -20,7 +20,7 @@ from pik_kernel.agents.ssup import (
 from pik_kernel.auccess import auccess
 from puzzles import Action
 from puzzles.families.vt.library import load_puzzle
-from puzzles.families.vt.priors import ObjectPrior, uniform_legal
+from puzzles.families.vt.priors import ObjectPrior, object_areas, uniform_legal
 from puzzles.noise import NoiseParams
 
 SEEDS = (0, 1, 2)
@@ -231,6 +231,7 @@ def test_running_stats_baseline():
     ("retry_radius", -1.0), ("max_policy_tries", 0), ("n_sims", True),
     ("first_max_sims", 2), ("first_max_sims", 8.0), ("first_action_threshold", 1.5),
     ("settle", 1.0), ("settle", {"speed": 1.0, "tme": 2.0}), ("reward", "distance"),
+    ("prior_weights", "mass"),
 ])
 def test_bad_config_raises_naming_the_field(field, value):
     where = "MentalConfig" if field in ("noise", "settle") else "SSUPConfig"  # shared section
@@ -284,8 +285,26 @@ def test_uniform_legal(basic):
     assert all(basic.is_legal(uniform_legal(basic, rng)) for _ in range(20))
 
 
+def test_area_weights_pick_objects_in_proportion_to_their_area():
+    prevention = load_puzzle("Prevention_A")  # the ball (r = 15) and the 30 x 90 px blocker
+    areas = object_areas(prevention)
+    names = list(prevention.baseline.names)
+    assert areas[names.index("Blocker")] == pytest.approx(30 * 90)
+    assert areas[names.index("Ball")] == pytest.approx(math.pi * 15**2)
+    pick = ObjectPrior(weights="area")._pick(prevention, len(areas), 20000,
+                                             np.random.default_rng(0))
+    share = np.bincount(pick, minlength=len(areas)) / pick.size
+    assert share == pytest.approx(areas / areas.sum(), abs=0.01)
+    uniform = ObjectPrior()._pick(prevention, len(areas), 50, np.random.default_rng(3))
+    assert np.array_equal(uniform, np.random.default_rng(3).integers(len(areas), size=50))
+    legal = ObjectPrior(mode="above-below", weights="area").sample_many(
+        prevention, 10, np.random.default_rng(1))
+    assert all(prevention.is_legal(a) for a in legal)
+
+
 @pytest.mark.parametrize("kwargs,field", [({"mode": "uniform"}, "mode"), ({"sigma": 0}, "sigma"),
-                                          ({"max_tries": -1}, "max_tries")])
+                                          ({"max_tries": -1}, "max_tries"),
+                                          ({"weights": "mass"}, "weights")])
 def test_bad_prior_raises(kwargs, field):
     with pytest.raises(ValueError, match=f"ObjectPrior.{field}"):
         ObjectPrior(**kwargs)
@@ -319,6 +338,24 @@ def test_published_preset_follows_the_paper():
     agent = build_agent(agent_factory("ssup-published"), {"action_threshold": 0.5})
     assert agent.config.deliberation.action_threshold == 0.5
     assert agent.config.mental.noise == noise
+
+
+def test_a_failed_placement_is_imagined_with_the_other_tools(basic):
+    run = _Run(SSUPAgent(SSUPConfig.of(other_tools=True)), basic, 0)
+    run.pool = run.initialise()
+    run.chosen = (run.pool[0], "best")
+    failed = Action("obj1", 250.0, 400.0)  # far from the ball: fails
+    rollout = basic.run(failed)
+    before = (run.n_rollouts, run.stats.n)
+    run.observe(1, failed, rollout, 0.0)
+    others = [c.action for c in run.pool[-2:]]
+    assert others == [Action("obj2", 250.0, 400.0), Action("obj3", 250.0, 400.0)]
+    assert run.n_rollouts == before[0] + 2 * run.cfg.deliberation.n_sims
+    assert run.stats.n == before[1] + 3  # the real outcome and the two imagined ones
+    off = _Run(SSUPAgent(), basic, 0)
+    off.pool, off.chosen = [], (run.chosen[0], "best")
+    off.observe(1, failed, rollout, 0.0)
+    assert off.pool == [] and off.n_rollouts == 0
 
 
 def test_published_ssup_runs_an_episode(basic):

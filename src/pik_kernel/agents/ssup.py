@@ -56,6 +56,7 @@ from pik_kernel.agents.mental import MentalConfig
 from pik_kernel.configs import replace_flat
 from puzzles.actions import ActionSpace
 from puzzles.families.vt.priors import MODES as PRIOR_MODES
+from puzzles.families.vt.priors import WEIGHTS as PRIOR_WEIGHTS
 from puzzles.families.vt.priors import ObjectPrior
 from puzzles.noise import NoiseParams
 from puzzles.puzzle import Puzzle
@@ -90,6 +91,8 @@ class SamplingConfig:
             so such a placement is already known to fail. 0 disables it.
         max_policy_tries: draws of a legal action from the policy before falling back to the
             prior.
+        prior_weights: how the prior picks its object: ``"uniform"`` or ``"area"`` (in
+            proportion to the object's area; :class:`~puzzles.families.vt.priors.ObjectPrior`).
     """
 
     n_init_per_category: int = 3
@@ -99,8 +102,10 @@ class SamplingConfig:
     snap: float = 0.0
     retry_radius: float = 10.0
     max_policy_tries: int = 50
+    prior_weights: str = "uniform"
 
     def __post_init__(self) -> None:
+        check_choice("SSUPConfig.prior_weights", self.prior_weights, PRIOR_WEIGHTS)
         check_int("SSUPConfig.n_init_per_category", self.n_init_per_category, low=0)
         check_int("SSUPConfig.max_policy_tries", self.max_policy_tries)
         check_real("SSUPConfig.epsilon", self.epsilon, 0, 1)
@@ -179,6 +184,10 @@ class PolicyConfig:
         min_std: smallest standard deviation (px): about the resolution at which a placement
             matters.
         max_std: largest standard deviation (px).
+        other_tools: after a failed attempt, imagine the same placement with each other
+            category (tool) as well, ``n_sims`` rollouts each, learn from those estimates, and
+            keep them as candidates for the next attempt: a failure with one tool says
+            something about the others at that spot.
 
     The spreads are pixels of the scene, converted to the action space's units by its
     :meth:`~puzzles.actions.ActionSpace.pixel_size` (Virtual Tools' values are pixels; PHYRE's
@@ -193,6 +202,7 @@ class PolicyConfig:
     init_std: float = 50.0
     min_std: float = 5.0
     max_std: float = 150.0
+    other_tools: bool = False
 
     def __post_init__(self) -> None:
         for name in ("learning_rate", "real_weight", "advantage_clip", "min_reward_std",
@@ -427,7 +437,8 @@ class SSUPAgent(BaseAgent):
         if not isinstance(self.config, SSUPConfig):
             raise ValueError(f"config must be an SSUPConfig, got {self.config!r}")
         s = self.config.sampling
-        self.prior = ObjectPrior(sigma=s.prior_sigma, mode=s.prior_mode, snap=s.snap)
+        self.prior = ObjectPrior(sigma=s.prior_sigma, mode=s.prior_mode, snap=s.snap,
+                                 weights=s.prior_weights)
 
     def __repr__(self) -> str:
         return f"SSUPAgent({self.config!r})"
@@ -618,6 +629,19 @@ class _Run:
         if self.cfg.deliberation.reward == "published":
             value = ssup_reward(self.puzzle, [rollout])
         self.learn(action, value, self.cfg.policy.real_weight, expected=chosen.reward)
+        if self.cfg.policy.other_tools:
+            self.pool = (self.pool or []) + self.other_tools(action)
+
+    def other_tools(self, action: Any) -> list[_Candidate]:
+        """Imagine a failed placement with every other category and learn from each."""
+        k, values = self.space.split(action)
+        out = []
+        for j in range(len(self.space.categories)):
+            other = self.space.join(j, values)
+            if j != k and self.space.is_legal(other) and not self.near_failure(other):
+                out.append(_Candidate(other, self.estimate(other), False))
+                self.learn(other, out[-1].reward)
+        return out
 
 
 def published_ssup(config: SSUPConfig | None = None) -> SSUPAgent:

@@ -28,6 +28,11 @@ point around that object's initial centre, in one of these shapes (``mode``):
   cannot produce. Over the 20 original levels a band prior (sd 10-25 px) solves 11 % of its
   legal samples against 7 % for the isotropic 50 px Gaussian and 6 % for uniform placements.
 
+The object is picked uniformly (``weights="uniform"``, the default) or in proportion to its
+area (``weights="area"``): a point drawn uniformly over the dynamic objects' surface names its
+object. Area weighting sends more samples to the long or large objects, a bridge's spans or
+Prevention's blocker, and fewer to the small blocks of a stack.
+
 A draw outside the world or whose placement is illegal is redrawn (rejection sampling), up to
 ``max_tries`` draws; after that the point is drawn uniformly over the world until a legal one
 is found (some levels, e.g. Shafts, keep their dynamic objects where no tool fits).
@@ -41,17 +46,37 @@ procedure.
 from __future__ import annotations
 
 import math
+import weakref
 from dataclasses import dataclass
 
 import numpy as np
 
 from puzzles.actions import Action, ActionSpace, ToolPlacementSpace, screened_batch
 from puzzles.puzzle import Puzzle
+from puzzles.spec import PuzzleSpec
 
 MODES = ("gaussian", "band", "extent", "above-below")
 """The shapes of :class:`ObjectPrior` around an object."""
 
+WEIGHTS = ("uniform", "area")
+"""How :class:`ObjectPrior` picks the object a draw is around."""
+
+_AREAS: weakref.WeakKeyDictionary[Puzzle, tuple[PuzzleSpec, np.ndarray]] = (
+    weakref.WeakKeyDictionary())
+
 _FIRST_BATCH, _MAX_BATCH = 4, 64  # draws checked at once: doubling from 4 up to 64
+
+
+def object_areas(puzzle: Puzzle) -> np.ndarray:
+    r"""``D`` areas (px²) of the dynamic objects' shapes, in the order of
+    :meth:`ObjectPrior.boxes` (computed once per puzzle and spec)."""
+    cached = _AREAS.get(puzzle)
+    if cached is not None and cached[0] is puzzle.spec:
+        return cached[1]
+    entities = puzzle.new_simulation().dynamic_entities()
+    areas = np.array([sum(s.area for s in e.shapes) for e in entities], dtype=float)
+    _AREAS[puzzle] = (puzzle.spec, areas)
+    return areas
 
 
 def _half_width(puzzle: Puzzle, tool: str) -> float:
@@ -77,19 +102,26 @@ class ObjectPrior:
         snap: An illegal draw is moved vertically onto the nearest surface within this many
             px (:func:`~puzzles.snap.snap_vertical`) instead of being
             redrawn; 0 redraws.
+        weights: ``"uniform"`` (every dynamic object alike) or ``"area"`` (in proportion to
+            the area of its shapes: :func:`object_areas`).
 
     Raises:
-        ValueError: an unknown ``mode``, a non-positive ``sigma`` or a negative ``max_tries``.
+        ValueError: an unknown ``mode`` or ``weights``, a non-positive ``sigma`` or a negative
+            ``max_tries``.
     """
 
     sigma: float = 50.0
     max_tries: int = 200
     mode: str = "gaussian"
     snap: float = 0.0
+    weights: str = "uniform"
 
     def __post_init__(self) -> None:
         if self.mode not in MODES:
             raise ValueError(f"ObjectPrior.mode must be one of {MODES}, got {self.mode!r}")
+        if self.weights not in WEIGHTS:
+            raise ValueError(
+                f"ObjectPrior.weights must be one of {WEIGHTS}, got {self.weights!r}")
         if not (isinstance(self.sigma, (int, float)) and math.isfinite(self.sigma)
                 and self.sigma > 0):
             raise ValueError(f"ObjectPrior.sigma must be a positive number, got {self.sigma!r}")
@@ -132,7 +164,7 @@ class ObjectPrior:
         """``n x 2`` object-based placement points for ``n`` tools (before legality)."""
         centres = self.centres(puzzle)
         n = len(tools)
-        pick = rng.integers(len(centres), size=n)
+        pick = self._pick(puzzle, len(centres), n, rng)
         if self.mode == "above-below":
             return self._above_below(puzzle, tools, pick, rng)
         xy = centres[pick] + rng.normal(0, self.sigma, (n, 2))
@@ -141,6 +173,13 @@ class ObjectPrior:
         if self.mode in ("band", "extent"):
             xy[:, 1] = rng.uniform(0, puzzle.height, size=n)
         return xy
+
+    def _pick(self, puzzle: Puzzle, d: int, n: int, rng: np.random.Generator) -> np.ndarray:
+        """Indices of the objects ``n`` draws are around, among ``d``."""
+        areas = object_areas(puzzle) if self.weights == "area" else None
+        if areas is None or len(areas) != d or not areas.sum() > 0:
+            return rng.integers(d, size=n)
+        return rng.choice(d, size=n, p=areas / areas.sum())
 
     def _above_below(self, puzzle: Puzzle, tools: list[str], pick: np.ndarray,
                      rng: np.random.Generator) -> np.ndarray:
