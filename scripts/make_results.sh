@@ -11,6 +11,11 @@ cd "$(dirname "$0")/.."
 # SSUP as published: reported on seeds 10-109 (its prior was chosen on seeds 0-9)
 .venv/bin/pik-bench vt --agent ssup-published --runs 100 --seed 10 \
   --out results/vt-ssup-published.jsonl --no-progress
+# ... and with the object picked by area and the other tools imagined after a failure
+.venv/bin/pik-bench vt --agent ssup-published --runs 100 --seed 10 --no-progress \
+  --label ssup-published-area-other \
+  --config '{"sampling": {"prior_weights": "area"}, "policy": {"other_tools": true}}' \
+  --out results/vt-ssup-published-area-other.jsonl
 for agent in rbf ssup causal-pik-paper rbf-paper; do
   .venv/bin/pik-bench vt --agent "$agent" --runs 25 --out "results/vt-$agent.jsonl" --no-progress
 done
