@@ -302,6 +302,22 @@ def test_area_weights_pick_objects_in_proportion_to_their_area():
     assert all(prevention.is_legal(a) for a in legal)
 
 
+def test_keep_choice_reaches_narrow_regions_as_often_as_it_draws_them():
+    bridge = load_puzzle("Bridge")  # the free space under the spans is small; the air over wide
+
+    def under_span(prior):
+        acts = prior.sample_many(bridge, 200, np.random.default_rng(0))
+        assert all(bridge.is_legal(a) for a in acts)
+        return np.mean([a.y < 110 and 200 < a.x < 400 for a in acts])
+
+    redrawn = under_span(ObjectPrior(sigma=25.0, mode="above-below", weights="area"))
+    kept = under_span(ObjectPrior(sigma=25.0, mode="above-below", weights="area",
+                                  keep_choice=True))
+    assert kept > 2 * redrawn and kept > 0.25  # ~0.41 of choices are under a span
+    a = ObjectPrior(mode="above-below", keep_choice=True)
+    assert a.sample(bridge, np.random.default_rng(4), tool="obj2").tool == "obj2"
+
+
 @pytest.mark.parametrize("kwargs,field", [({"mode": "uniform"}, "mode"), ({"sigma": 0}, "sigma"),
                                           ({"max_tries": -1}, "max_tries"),
                                           ({"weights": "mass"}, "weights")])

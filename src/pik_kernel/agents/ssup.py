@@ -93,6 +93,8 @@ class SamplingConfig:
             prior.
         prior_weights: how the prior picks its object: ``"uniform"`` or ``"area"`` (in
             proportion to the object's area; :class:`~puzzles.families.vt.priors.ObjectPrior`).
+        prior_keep_choice: an illegal prior draw redraws only its position, around the same
+            object, on the same side, with the same tool (``ObjectPrior.keep_choice``).
     """
 
     n_init_per_category: int = 3
@@ -103,6 +105,7 @@ class SamplingConfig:
     retry_radius: float = 10.0
     max_policy_tries: int = 50
     prior_weights: str = "uniform"
+    prior_keep_choice: bool = False
 
     def __post_init__(self) -> None:
         check_choice("SSUPConfig.prior_weights", self.prior_weights, PRIOR_WEIGHTS)
@@ -438,7 +441,7 @@ class SSUPAgent(BaseAgent):
             raise ValueError(f"config must be an SSUPConfig, got {self.config!r}")
         s = self.config.sampling
         self.prior = ObjectPrior(sigma=s.prior_sigma, mode=s.prior_mode, snap=s.snap,
-                                 weights=s.prior_weights)
+                                 weights=s.prior_weights, keep_choice=s.prior_keep_choice)
 
     def __repr__(self) -> str:
         return f"SSUPAgent({self.config!r})"

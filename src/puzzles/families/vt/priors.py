@@ -104,6 +104,11 @@ class ObjectPrior:
             redrawn; 0 redraws.
         weights: ``"uniform"`` (every dynamic object alike) or ``"area"`` (in proportion to
             the area of its shapes: :func:`object_areas`).
+        keep_choice: In :meth:`sample`, an illegal draw redraws only its position: the tool,
+            the object and (``"above-below"``) the side stay, for up to 64 draws, before a
+            new choice. The choice is then distributed as drawn, not in proportion to how
+            often its region is legal: the narrow free space under a span is reached as
+            often as the open air over it.
 
     Raises:
         ValueError: an unknown ``mode`` or ``weights``, a non-positive ``sigma`` or a negative
@@ -115,6 +120,7 @@ class ObjectPrior:
     mode: str = "gaussian"
     snap: float = 0.0
     weights: str = "uniform"
+    keep_choice: bool = False
 
     def __post_init__(self) -> None:
         if self.mode not in MODES:
@@ -160,13 +166,17 @@ class ObjectPrior:
         base = puzzle.baseline
         return base.positions[0] if base.positions.size else np.full((1, 2), puzzle.width / 2)
 
-    def _points(self, puzzle: Puzzle, tools: list[str], rng: np.random.Generator) -> np.ndarray:
-        """``n x 2`` object-based placement points for ``n`` tools (before legality)."""
+    def _points(self, puzzle: Puzzle, tools: list[str], rng: np.random.Generator,
+                pick: np.ndarray | None = None, below: np.ndarray | None = None) -> np.ndarray:
+        """``n x 2`` object-based placement points for ``n`` tools (before legality), around
+        the objects ``pick`` (default: drawn) and, for ``"above-below"``, on the sides
+        ``below`` (default: drawn)."""
         centres = self.centres(puzzle)
         n = len(tools)
-        pick = self._pick(puzzle, len(centres), n, rng)
+        if pick is None:
+            pick = self._pick(puzzle, len(centres), n, rng)
         if self.mode == "above-below":
-            return self._above_below(puzzle, tools, pick, rng)
+            return self._above_below(puzzle, tools, pick, rng, below)
         xy = centres[pick] + rng.normal(0, self.sigma, (n, 2))
         if self.mode == "extent":
             xy[:, 0] += rng.uniform(*self._widened_spans(puzzle, tools, pick)) - centres[pick, 0]
@@ -182,13 +192,14 @@ class ObjectPrior:
         return rng.choice(d, size=n, p=areas / areas.sum())
 
     def _above_below(self, puzzle: Puzzle, tools: list[str], pick: np.ndarray,
-                     rng: np.random.Generator) -> np.ndarray:
+                     rng: np.random.Generator, below: np.ndarray | None = None) -> np.ndarray:
         """``x`` over the picked object's widened extent (jittered by ``sigma``), ``y``
         uniform under it (floor to its bottom) or over it (its top to the ceiling), evenly."""
         box = self.boxes(puzzle)[pick]
         n = len(tools)
         x = rng.uniform(*self._widened_spans(puzzle, tools, pick)) + rng.normal(0, self.sigma, n)
-        below = rng.random(n) < 0.5
+        if below is None:
+            below = rng.random(n) < 0.5
         y = np.where(below, rng.uniform(0, 1, n) * box[:, 1],
                      box[:, 3] + rng.uniform(0, 1, n) * (puzzle.height - box[:, 3]))
         return np.stack([x, y], axis=1)
@@ -246,7 +257,10 @@ class ObjectPrior:
             n = min(batch, self.max_tries + 1000 - drawn)
             batch = min(2 * batch, _MAX_BATCH)
             tools = [tool] * n if tool else [names[i] for i in rng.integers(len(names), size=n)]
-            if drawn < self.max_tries:
+            if drawn < self.max_tries and self.keep_choice and legal_only:
+                n = min(_MAX_BATCH, self.max_tries - drawn)
+                tools, xy = self._one_choice(puzzle, tools[0], n, rng)
+            elif drawn < self.max_tries:
                 n = min(n, self.max_tries - drawn)
                 tools = tools[:n]
                 xy = self._points(puzzle, tools, rng)
@@ -264,6 +278,13 @@ class ObjectPrior:
                     i = ok[0]
                     return Action(tools[i], float(xy[i, 0]), float(xy[i, 1]))
         raise RuntimeError(f"no legal placement found for {puzzle.name!r}")
+
+    def _one_choice(self, puzzle: Puzzle, tool: str, n: int,
+                    rng: np.random.Generator) -> tuple[list[str], np.ndarray]:
+        """``n`` draws around one object (and one side) drawn once, all with ``tool``."""
+        pick = np.full(n, self._pick(puzzle, len(self.centres(puzzle)), 1, rng)[0])
+        below = np.full(n, rng.random() < 0.5)
+        return [tool] * n, self._points(puzzle, [tool] * n, rng, pick, below)
 
     def sample_many(
         self, puzzle: Puzzle, n: int, rng: np.random.Generator, legal_only: bool = True
