@@ -374,6 +374,16 @@ def test_a_failed_placement_is_imagined_with_the_other_tools(basic):
     assert off.pool == [] and off.n_rollouts == 0
 
 
+def test_reproduction_is_the_published_preset_with_the_archived_choices():
+    from pik_kernel.bench import agent_factory, build_agent
+    archived = {"sampling": {"prior_weights": "area", "prior_keep_choice": True},
+                "policy": {"other_tools": True}}  # vt-ssup-published-area-other-keep
+    assert build_agent(agent_factory("ssup-published"), archived).config == \
+        SSUPConfig.reproduction()
+    assert build_agent(agent_factory("ssup-reproduction")).config == SSUPConfig.reproduction()
+    assert SSUPConfig.reproduction(other_tools=False).policy.other_tools is False
+
+
 def test_published_ssup_runs_an_episode(basic):
     from pik_kernel.agents.ssup import published_ssup
     agent = published_ssup()

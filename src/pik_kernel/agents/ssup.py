@@ -64,7 +64,7 @@ from puzzles.rollout import Rollout
 from puzzles.score import mental_score, ssup_reward
 
 __all__ = ["GaussianMixturePolicy", "PolicyConfig", "RunningStats", "SSUPAgent", "SSUPConfig",
-           "SSUPDeliberation", "SamplingConfig", "published_ssup"]
+           "SSUPDeliberation", "SamplingConfig", "published_ssup", "reproduced_ssup"]
 
 
 @dataclass(frozen=True)
@@ -298,6 +298,31 @@ class SSUPConfig:
                     reward="published", scene_pool=10_000, n_init_per_category=3,
                     action_threshold=0.9, prior_mode="above-below")
         return replace_flat(cls(), {**base, **fields})
+
+    @classmethod
+    def reproduction(cls, **fields: Any) -> SSUPConfig:
+        r""":meth:`published` with three *inferred* choices that bring it closer to the
+        published runs (``docs/results.md``, "SSUP as published"):
+
+        - ``prior_weights="area"``: the prior picks its object in proportion to its area;
+          inferred from where the published first attempts lie (over Unsupport's balls,
+          near Prevention's blocker, under Bridge's and Table_A's spans).
+        - ``prior_keep_choice=True``: an illegal prior draw redraws only its position around
+          the same object and side, so the narrow free space under a span is proposed as
+          often as the air over it; inferred from the same first attempts (Bridge: median
+          ``y`` 48 px, under spans at 110 px).
+        - ``other_tools=True``: a failed placement is imagined with the other tools too,
+          learned from and kept as a candidate; as reimplementations of the SI's algorithm
+          do.
+
+        Chosen on seeds 0-9 against :meth:`published`, each option alone and together;
+        reported on seeds 10-109.
+
+        Args:
+            fields: fields to change from that configuration (by their own names).
+        """
+        base = dict(prior_weights="area", prior_keep_choice=True, other_tools=True)
+        return cls.published(**{**base, **fields})
 
     def __post_init__(self) -> None:
         pool, n = self.mental.scene_pool, self.deliberation.n_sims
@@ -650,3 +675,9 @@ class _Run:
 def published_ssup(config: SSUPConfig | None = None) -> SSUPAgent:
     r"""SSUP as published (:meth:`SSUPConfig.published`) unless ``config``."""
     return SSUPAgent(config if config is not None else SSUPConfig.published())
+
+
+def reproduced_ssup(config: SSUPConfig | None = None) -> SSUPAgent:
+    r"""SSUP as published with the inferred choices (:meth:`SSUPConfig.reproduction`) unless
+    ``config``."""
+    return SSUPAgent(config if config is not None else SSUPConfig.reproduction())

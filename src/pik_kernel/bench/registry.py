@@ -23,6 +23,7 @@ AGENTS: dict[str, str | Callable[..., Any]] = {
     "random": "pik_kernel.agents.random_agent:RandomAgent",
     "ssup": "pik_kernel.agents.ssup:SSUPAgent",
     "ssup-published": "pik_kernel.agents.ssup:published_ssup",
+    "ssup-reproduction": "pik_kernel.agents.ssup:reproduced_ssup",
     "causal-pik": "pik_kernel.agents.causal_pik:CausalPIKAgent",
     "causal-pik-oracle": "pik_kernel.agents.causal_pik:oracle_causal_pik",
     "rbf": "pik_kernel.agents.causal_pik:RBFBOAgent",
