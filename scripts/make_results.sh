@@ -16,6 +16,11 @@ cd "$(dirname "$0")/.."
   --label ssup-published-area-other \
   --config '{"sampling": {"prior_weights": "area"}, "policy": {"other_tools": true}}' \
   --out results/vt-ssup-published-area-other.jsonl
+# ... and with an illegal prior draw keeping its object and side too: SSUPConfig.reproduction()
+.venv/bin/pik-bench vt --agent ssup-published --runs 100 --seed 10 --no-progress \
+  --label ssup-published-area-other-keep \
+  --config '{"sampling": {"prior_weights": "area", "prior_keep_choice": true}, "policy": {"other_tools": true}}' \
+  --out results/vt-ssup-published-area-other-keep.jsonl
 for agent in rbf ssup causal-pik-paper rbf-paper; do
   .venv/bin/pik-bench vt --agent "$agent" --runs 25 --out "results/vt-$agent.jsonl" --no-progress
 done
