@@ -2,11 +2,14 @@
 
     python benchmarks/decision_time.py [--levels Basic,Catapult,Gap | all] [--seeds 2]
                                        [--agents causal-pik,causal-pik:python-noise]
+                                       [--variant 'NAME=AGENT:{"refit": "attempt"}']
 
 Agents take turns on the same (level, seed) episodes, so load on a shared machine hits them
 alike. An agent name with the suffix ``:python-noise`` is that agent with the mental
 simulator's collision noise through the Python callback instead of the compiled one (the
-same episodes, slower). Prints, per agent, the median decision time of all attempts, of
+same episodes, slower). ``--variant NAME=AGENT:JSON`` adds the agent ``AGENT`` with the
+config overrides ``JSON`` (as ``pik-bench --config``) under the name ``NAME``.
+Prints, per agent, the median decision time of all attempts, of
 first attempts (which pay for set-up, e.g. Causal-PIK's candidate effects) and of later
 ones, the thinking time of all episodes, and how many episodes chose the same actions as the
 first agent's. For agents that note their timings (Causal-PIK: "attempt k: fit 0.1 s, ..."),
@@ -18,6 +21,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import json
 import re
 from collections import Counter
 
@@ -52,11 +56,17 @@ def main() -> None:
     ap.add_argument("--seeds", type=int, default=2)
     ap.add_argument("--first-seed", type=int, default=0)
     ap.add_argument("--agents", default=",".join(AGENTS))
+    ap.add_argument("--variant", action="append", default=[], metavar="NAME=AGENT:JSON",
+                    help="an agent with config overrides, under its own name (repeatable)")
     args = ap.parse_args()
-    names = args.agents.split(",")
     levels = ORIGINAL_LEVELS if args.levels == "all" else args.levels.split(",")
     agents = {name: build_agent(agent_factory(name.removesuffix(PYTHON_NOISE)))
-              for name in names}
+              for name in args.agents.split(",") if name}
+    for variant in args.variant:
+        name, _, spec = variant.partition("=")
+        base, _, config = spec.partition(":")
+        agents[name] = build_agent(agent_factory(base), json.loads(config or "{}"))
+    names = list(agents)
     times: dict[str, list[list[float]]] = {name: [] for name in names}
     actions: dict[str, list[list]] = {name: [] for name in names}
     split: dict[str, Counter] = {name: Counter() for name in names}

@@ -407,8 +407,8 @@ def test_act_threshold_stops_the_rounds(basic, monkeypatch):
     agent = CausalPIKAgent(config)
     calls = []
     monkeypatch.setattr(agent, "_acquisition",
-                        lambda state, robust, _f=agent._acquisition:
-                        calls.append(1) or _f(state, robust))
+                        lambda state, robust, attempt, _f=agent._acquisition:
+                        calls.append(1) or _f(state, robust, attempt))
     agent.solve(basic, max_attempts=1, seed=0)
     assert len(calls) == 1  # any score reaches 0: one round only
 
@@ -429,8 +429,8 @@ def test_first_attempt_thinks_longer(basic, monkeypatch):
     agent = CausalPIKAgent(config)
     rounds = []
     monkeypatch.setattr(agent, "_acquisition",
-                        lambda state, robust, _f=agent._acquisition:
-                        rounds.append(len(state.rows)) or _f(state, robust))
+                        lambda state, robust, attempt, _f=agent._acquisition:
+                        rounds.append(len(state.rows)) or _f(state, robust, attempt))
     ep = agent.solve(basic, max_attempts=2, seed=3)
     check_episode(ep, 2)
     assert rounds[:3] == [9, 12, 15]  # three rounds before attempt 1, each adding 3 estimates
@@ -438,6 +438,33 @@ def test_first_attempt_thinks_longer(basic, monkeypatch):
     for bad in (0, (2, 0), 1.5, True):
         with pytest.raises(ValueError, match="first_mental_rounds"):
             CausalPIKConfig.of(first_mental_rounds=bad)
+
+
+@pytest.mark.parametrize("refit, fits", [("round", 3 + 1), ("attempt", 1 + 1)])
+def test_hyperparameters_are_refitted_per_round_or_per_attempt(basic, monkeypatch, refit, fits):
+    config = CausalPIKConfig.of(num_candidates=64, prior_candidates=32, num_top=3,
+                                mental_samples=1, first_mental_rounds=3,
+                                act_threshold=float("inf"), refit=refit)
+    agent = CausalPIKAgent(config)
+    fitted, hypers = [], []
+    monkeypatch.setattr(gp_module, "fit_gpytorch_mll",
+                        lambda mll, _f=gp_module.fit_gpytorch_mll: fitted.append(1) or _f(mll))
+    original = agent._fit
+
+    def spy(state, robust, attempt):
+        model = original(state, robust, attempt)
+        hypers.append((attempt, len(state.rows), model.covar_module.outputscale.item()))
+        assert not model.training  # conditioned and ready for the posterior
+        return model
+
+    agent._fit = spy
+    ep = agent.solve(basic, max_attempts=2, seed=3)
+    assert len(ep.attempts) == 2 and len(fitted) == fits
+    first = [h for a, _, h in hypers if a == 1]
+    assert [n for _, n, _ in hypers] == [9, 12, 15, 18]  # every round sees its new estimates
+    assert (len(set(first)) == 1) == (refit == "attempt")  # held fixed through attempt 1
+    with pytest.raises(ValueError, match="GPConfig.refit"):
+        CausalPIKConfig.of(refit="never")
 
 
 def test_rounds_follow_the_first_attempts_schedule():

@@ -85,7 +85,7 @@ def robust_retry(robust: bool, jitter: float) -> Iterator[None]:
 
 def fit_model(make_model: MakeModel, train_X: Tensor, train_Y: Tensor, *, robust: bool,
               jitter: float, min_noise: float,
-              warm_state: Mapping[str, Tensor] | None = None) -> Model:
+              warm_state: Mapping[str, Tensor] | None = None, fit: bool = True) -> Model:
     r"""Build a GP with ``make_model`` and fit its hyperparameters (``fit_gpytorch_mll``).
 
     Args:
@@ -98,6 +98,9 @@ def fit_model(make_model: MakeModel, train_X: Tensor, train_Y: Tensor, *, robust
         min_noise: Lower bound of the (standardised) noise variance in the robust retry.
         warm_state: Hyperparameters to start from (``load_state_dict(strict=False)``), e.g.
             the previous fit's ``named_parameters``; ignored when ``robust``.
+        fit: ``False`` keeps ``warm_state``'s hyperparameters as they are: the model is only
+            conditioned on the data (put in eval mode). Needs ``warm_state``; ignored when
+            ``robust``, which always fits.
 
     Returns:
         The fitted model (in the mode ``fit_gpytorch_mll`` leaves it: eval).
@@ -112,5 +115,8 @@ def fit_model(make_model: MakeModel, train_X: Tensor, train_Y: Tensor, *, robust
         model = make_model(train_X, train_Y, likelihood)
         if warm_state and not robust:
             model.load_state_dict(warm_state, strict=False)
-        fit_gpytorch_mll(ExactMarginalLogLikelihood(model.likelihood, model))
+        if fit or robust or not warm_state:
+            fit_gpytorch_mll(ExactMarginalLogLikelihood(model.likelihood, model))
+        else:
+            model.eval()
     return model

@@ -145,18 +145,24 @@ class GPConfig:
         torch_threads: torch intra-op threads during an episode (restored after); ``None``
             leaves torch's setting. The GP's matrices are tiny, so thread synchronisation costs
             more than it saves: 1.
+        refit: when the hyperparameters are fitted: ``"round"``, before every round of mental
+            simulation; ``"attempt"``, in the first round of each attempt only, the later
+            rounds conditioning the GP on their new estimates with those hyperparameters held
+            fixed (20 rounds before a first attempt then cost one fit, not 20).
     """
 
     kernel_variant: Literal["psd", "paper"] = "psd"
     jitter: float = 1e-3
     robust_min_noise: float = 1e-2
     torch_threads: int | None = 1
+    refit: Literal["round", "attempt"] = "round"
 
     def __post_init__(self) -> None:
         check_choice("GPConfig.kernel_variant", self.kernel_variant, ("psd", "paper"))
         check_real("GPConfig.jitter", self.jitter, strict=True)
         check_real("GPConfig.robust_min_noise", self.robust_min_noise, strict=True)
         check_int("GPConfig.torch_threads", self.torch_threads, allow_none=True)
+        check_choice("GPConfig.refit", self.refit, ("round", "attempt"))
 
 
 @dataclass(frozen=True)

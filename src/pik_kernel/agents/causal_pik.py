@@ -98,6 +98,7 @@ class _State:
     mental_calls: int = 0
     rounds: int = 0  # rounds of mental simulation so far
     hyper: dict[str, Tensor] = field(default_factory=dict)
+    fitted_for: int | None = None  # the attempt the hyperparameters were last fitted for
     timings: dict[str, float] = field(default_factory=dict)
     seed: int = 0
 
@@ -140,21 +141,23 @@ class BOAgent(BaseAgent):
         """
         raise NotImplementedError
 
-    def _fit(self, state: _State, robust: bool) -> Model:
+    def _fit(self, state: _State, robust: bool, attempt: int) -> Model:
         gp = self.config.gp
+        fit = gp.refit == "round" or state.fitted_for != attempt
         model = fit_model(lambda X, Y, likelihood: self.make_model(X, Y, state.effects,
                                                                    likelihood, state.space),
                           state.train_X, state.train_Y, robust=robust, jitter=gp.jitter,
-                          min_noise=gp.robust_min_noise, warm_state=state.hyper)
-        if not robust:
+                          min_noise=gp.robust_min_noise, warm_state=state.hyper, fit=fit)
+        if not robust and fit:
             state.hyper = {k: v.detach().clone() for k, v in model.named_parameters()}
+            state.fitted_for = attempt
         return model
 
-    def _acquisition(self, state: _State, robust: bool) -> Tensor:
+    def _acquisition(self, state: _State, robust: bool, attempt: int) -> Tensor:
         r"""UCB values of the ``m`` candidates (``m``), fitting the model first."""
         with robust_retry(robust, self.config.gp.jitter):
             t = time.perf_counter()
-            model = self._fit(state, robust)
+            model = self._fit(state, robust, attempt)
             t = state.tick("fit", t)
             acq = UpperConfidenceBound(model, beta=self.config.deliberation.beta)
             with torch.no_grad():
@@ -265,7 +268,7 @@ class BOAgent(BaseAgent):
         with the robust retry); ``None`` if both fits failed."""
         for robust in (False, True):
             try:
-                values = self._acquisition(state, robust)
+                values = self._acquisition(state, robust, attempt)
                 break
             except NUMERICAL_ERRORS as err:
                 stage = "robust retry" if robust else "fit"
