@@ -377,7 +377,9 @@ def test_a_failed_placement_is_imagined_with_the_other_tools(basic):
 def test_reproduction_is_the_published_preset_with_the_archived_choices():
     from pik_kernel.bench import agent_factory, build_agent
     archived = {"sampling": {"prior_weights": "area", "prior_keep_choice": True},
-                "policy": {"other_tools": True}}  # vt-ssup-published-area-other-keep
+                "policy": {"other_tools": True},
+                "mental": {"noise": {"collision_direction": 0.1}}}
+    # vt-ssup-published-area-other-keep-dir01
     assert build_agent(agent_factory("ssup-published"), archived).config == \
         SSUPConfig.reproduction()
     assert build_agent(agent_factory("ssup-reproduction")).config == SSUPConfig.reproduction()
@@ -391,3 +393,17 @@ def test_published_ssup_runs_an_episode(basic):
     again = agent.solve(basic, max_attempts=3, seed=0)
     assert [a.action for a in first.attempts] == [a.action for a in again.attempts]
     assert 1 <= len(first.attempts) <= 3
+
+
+def test_published_collision_noise_solves_unsupport_without_an_action():
+    # Why reproduction() halves the collision direction noise: at noisifyWorld's 0.2 rad every
+    # imagined world topples Unsupport's stack of supports, so every proposal looks solved.
+    from puzzles.noise import MentalSimulator
+    unsupport = load_puzzle("Unsupport")
+    solved = {}
+    for name, config in (("published", SSUPConfig.published()),
+                         ("reproduction", SSUPConfig.reproduction())):
+        sim = MentalSimulator(unsupport, config.mental.noise, seed=7)
+        solved[name] = sum(sim.baseline(s).solved for s in range(6))
+    assert not MentalSimulator(unsupport, NoiseParams.none()).baseline(0).solved
+    assert solved["published"] == 6 and solved["reproduction"] <= 2, solved

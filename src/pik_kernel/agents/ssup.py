@@ -45,7 +45,7 @@ gradient for scale-free steps; and candidates at a failed real attempt are not s
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any, ClassVar
 
 import numpy as np
@@ -314,14 +314,24 @@ class SSUPConfig:
         - ``other_tools=True``: a failed placement is imagined with the other tools too,
           learned from and kept as a candidate; as reimplementations of the SI's algorithm
           do.
+        - collision direction noise **0.1 rad** instead of ``noisifyWorld``'s default 0.2:
+          inferred from Unsupport's published first attempts, which lie over the level's
+          balls and solve 40 % of the time. At 0.2 rad every imagined world topples
+          Unsupport's stack of supports and solves it with no action at all (8 of 8 worlds,
+          2 of 8 at 0.1; no other level at 0.2, 1 of 8 on Falling_A and Falling_B at 0.1), so
+          every proposal gets the full reward and the agent acts on its first one.
 
-        Chosen on seeds 0-9 against :meth:`published`, each option alone and together;
-        reported on seeds 10-109.
+        The first three were chosen on seeds 0-9 against :meth:`published`, each option alone
+        and together, by whole episodes; the noise on seeds 0-9 by first attempts (0.2, 0.1
+        and 0.05 rad: 16, 17 and 18 of 20 levels within sampling error, 0.1 the closest
+        placements). Reported on seeds 10-109.
 
         Args:
             fields: fields to change from that configuration (by their own names).
         """
-        base = dict(prior_weights="area", prior_keep_choice=True, other_tools=True)
+        noise = replace(cls.published().mental.noise, collision_direction=0.1)
+        base = dict(prior_weights="area", prior_keep_choice=True, other_tools=True,
+                    noise=noise)
         return cls.published(**{**base, **fields})
 
     def __post_init__(self) -> None:
