@@ -4,7 +4,7 @@
 # null}). Configs are nested by section (docs/agents.md); flat ones still work, with a warning.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-.venv/bin/pik-bench vt --agent causal-pik --runs 50 --out results/vt-causal-pik.jsonl --no-progress
+.venv/bin/pik-bench vt --agent causal-pik --runs 29 --out results/vt-causal-pik.jsonl --no-progress
 .venv/bin/pik-bench vt --agent causal-pik --label causal-pik-oracle --runs 50 --no-progress \
   --config '{"effects": {"model": "simulator"}}' --out results/vt-causal-pik-oracle.jsonl
 .venv/bin/pik-bench vt --agent random --runs 100 --out results/vt-random.jsonl --no-progress
@@ -16,12 +16,18 @@ cd "$(dirname "$0")/.."
   --label ssup-published-area-other \
   --config '{"sampling": {"prior_weights": "area"}, "policy": {"other_tools": true}}' \
   --out results/vt-ssup-published-area-other.jsonl
-# ... and with an illegal prior draw keeping its object and side too: SSUPConfig.reproduction()
+# ... and with an illegal prior draw keeping its object and side too
 .venv/bin/pik-bench vt --agent ssup-published --runs 100 --seed 10 --no-progress \
   --label ssup-published-area-other-keep \
   --config '{"sampling": {"prior_weights": "area", "prior_keep_choice": true}, "policy": {"other_tools": true}}' \
   --out results/vt-ssup-published-area-other-keep.jsonl
-for agent in rbf ssup causal-pik-paper rbf-paper; do
+# ... and with the collision direction noise at 0.1 rad: SSUPConfig.reproduction()
+.venv/bin/pik-bench vt --agent ssup-published --runs 100 --seed 10 --no-progress \
+  --label ssup-published-area-other-keep-dir01 \
+  --config '{"sampling": {"prior_weights": "area", "prior_keep_choice": true}, "policy": {"other_tools": true}, "mental": {"noise": {"collision_direction": 0.1}}}' \
+  --out results/vt-ssup-published-area-other-keep-dir01.jsonl
+.venv/bin/pik-bench vt --agent ssup --runs 100 --out results/vt-ssup.jsonl --no-progress
+for agent in rbf causal-pik-paper rbf-paper; do
   .venv/bin/pik-bench vt --agent "$agent" --runs 25 --out "results/vt-$agent.jsonl" --no-progress
 done
 .venv/bin/pik-bench vt --agent causal-pik-paper --runs 25 --label causal-pik-paper-band \
