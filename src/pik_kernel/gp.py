@@ -1,6 +1,8 @@
 r"""Fitting a GP the way the Causal-PIK agents do, with the robust retry, in one place.
 
-A fit is ``fit_gpytorch_mll`` on the exact marginal likelihood of a model built by the caller.
+A fit is ``fit_gpytorch_mll`` on the exact marginal likelihood of a model built by the caller,
+through :func:`~pik_kernel.dense_mll.dense_mll_closure` when the model qualifies (the same
+values and gradients, without gpytorch's dispatch).
 Numerical trouble (:data:`NUMERICAL_ERRORS`) is handled by the caller retrying once with
 ``robust=True``: then the Cholesky factorisations get the jitter ``jitter``
 (``gpytorch.settings.cholesky_jitter``, in :func:`robust_retry`) and the likelihood's noise
@@ -39,6 +41,8 @@ from gpytorch.likelihoods import GaussianLikelihood
 from gpytorch.mlls import ExactMarginalLogLikelihood
 from linear_operator.utils.warnings import NumericalWarning
 from torch import Tensor
+
+from pik_kernel.dense_mll import dense_mll_closure
 
 __all__ = ["NUMERICAL_ERRORS", "fit_model", "quiet", "robust_retry"]
 
@@ -116,7 +120,8 @@ def fit_model(make_model: MakeModel, train_X: Tensor, train_Y: Tensor, *, robust
         if warm_state and not robust:
             model.load_state_dict(warm_state, strict=False)
         if fit or robust or not warm_state:
-            fit_gpytorch_mll(ExactMarginalLogLikelihood(model.likelihood, model))
+            mll = ExactMarginalLogLikelihood(model.likelihood, model).train()
+            fit_gpytorch_mll(mll, closure=dense_mll_closure(mll))
         else:
             model.eval()
     return model

@@ -43,7 +43,7 @@ This module depends only on torch, gpytorch and the effect-model protocol.
 
 from __future__ import annotations
 
-from typing import Literal
+from typing import Literal, NamedTuple
 
 import torch
 from gpytorch.constraints import Interval, Positive
@@ -62,6 +62,17 @@ from pik_kernel.effects.protocol import (
 __all__ = ["VARIANTS", "PhysicsInformedKernel", "nearest_psd"]
 
 VARIANTS = ("psd", "paper")
+
+
+class _GramParts(NamedTuple):
+    r"""The kept Gram parts of one pair of inputs (see ``PhysicsInformedKernel._gram_parts``)."""
+
+    x1: Tensor
+    x2: Tensor
+    versions: tuple[int, int]
+    effect_model: EffectModel
+    cos: Tensor
+    abs_dr: Tensor
 
 
 def _magnitude_scale_param(module: PhysicsInformedKernel) -> Tensor:
@@ -223,6 +234,10 @@ class PhysicsInformedKernel(Kernel):
             freeze_module(self.effect_model)
         return self
 
+    def _apply(self, fn, recurse: bool = True):
+        self._gram_cache = None  # kept parts follow the inputs' dtype and device, not .to()
+        return super()._apply(fn, recurse)
+
     # ------------------------------------------------------------------ effects
 
     def compute_effects(self, x: Tensor) -> Tensor:
@@ -311,22 +326,44 @@ class PhysicsInformedKernel(Kernel):
                 "PhysicsInformedKernel does not support last_dim_is_batch: the effect model "
                 "needs whole actions."
             )
-        e1 = self.compute_effects(x1)
-        same = x1 is x2 or (x1.shape == x2.shape and torch.equal(x1, x2))
-        e2 = e1 if same else self.compute_effects(x2)
-        u1, r1 = self._features(e1)
-        u2, r2 = self._features(e2)
         scale = self.magnitude_scale  # batch_shape x 1 x 1
         if diag:
+            u1, r1, u2, r2 = self._pair_features(x1, x2)
             cos = (u1 * u2).sum(dim=-1)  # batch x n x D
             sim = self._similarity(cos, (r1 - r2).abs(), scale)
             m = sim.mean(dim=-1)  # batch x n
         else:
-            cos = u1.transpose(-3, -2) @ u2.transpose(-3, -2).transpose(-1, -2)  # b x D x n x m
-            abs_dr = (r1.transpose(-1, -2).unsqueeze(-1) - r2.transpose(-1, -2).unsqueeze(-2)).abs()
+            cos, abs_dr = self._gram_parts(x1, x2)
             sim = self._similarity(cos, abs_dr, scale.unsqueeze(-3))
             m = sim.mean(dim=-3)  # batch x n x m
         return m * torch.exp(m - 1.0)
+
+    def _pair_features(self, x1: Tensor, x2: Tensor) -> tuple[Tensor, Tensor, Tensor, Tensor]:
+        e1 = self.compute_effects(x1)
+        same = x1 is x2 or (x1.shape == x2.shape and torch.equal(x1, x2))
+        e2 = e1 if same else self.compute_effects(x2)
+        return *self._features(e1), *self._features(e2)
+
+    def _gram_parts(self, x1: Tensor, x2: Tensor) -> tuple[Tensor, Tensor]:
+        r"""The hyperparameter-free parts of the Gram matrix: per-object cosines and magnitude
+        gaps, both ``batch_shape x D x n x m``.
+
+        The parts of the last pair of inputs are kept while they carry no autograd graph: a
+        GP fit evaluates the kernel on its unchanged training inputs hundreds of times, and
+        only the magnitude scale changes between the calls. The inputs are recognised as the
+        same tensor objects, unmodified (``_version``), through the same effect model.
+        """
+        cached = getattr(self, "_gram_cache", None)
+        if cached is not None and cached.x1 is x1 and cached.x2 is x2 \
+                and cached.versions == (x1._version, x2._version) \
+                and cached.effect_model is self.effect_model:
+            return cached.cos, cached.abs_dr
+        u1, r1, u2, r2 = self._pair_features(x1, x2)
+        cos = u1.transpose(-3, -2) @ u2.transpose(-3, -2).transpose(-1, -2)  # b x D x n x m
+        abs_dr = (r1.transpose(-1, -2).unsqueeze(-1) - r2.transpose(-1, -2).unsqueeze(-2)).abs()
+        self._gram_cache = None if cos.requires_grad or abs_dr.requires_grad else _GramParts(
+            x1, x2, (x1._version, x2._version), self.effect_model, cos, abs_dr)
+        return cos, abs_dr
 
     def extra_repr(self) -> str:
         text = f"variant={self.variant!r}, eps={self.eps:g}"
