@@ -94,3 +94,45 @@ def test_extent_prior_covers_a_long_object(bridge):
 def test_prior_rejects_bad_snap():
     with pytest.raises(ValueError, match="snap"):
         ObjectPrior(snap=-1.0)
+
+
+# ---- the compiled overlap count of the placement probes -----------------------------------
+def test_compiled_shape_query_is_built():
+    # The package installs it (setup.py); without it legality checks are about 2x slower.
+    from puzzles import world
+    assert world._compiled_query is not None
+
+
+@settings(max_examples=20, deadline=None)
+@given(level=st.sampled_from(["Basic", "Bridge", "Chaining", "Falling_A", "Unbox", "Table_B"]),
+       seed=st.integers(0, 2**32 - 1), solids_only=st.booleans())
+def test_compiled_and_pymunk_shape_queries_agree(level, seed, solids_only):
+    from puzzles.world import DiscProbe, ToolProbe, _ShapeHits
+
+    puzzle = load_puzzle(level)
+    sim = puzzle.new_simulation()
+    rng = np.random.default_rng(seed)
+    answers = {True: [], False: []}
+    disc = DiscProbe(sim)
+    for action in puzzle.action_space.sample(60, rng):
+        parts, x, y, _ = puzzle.action_space.placement(puzzle.action_space.check(action))
+        tool = ToolProbe(sim, parts)
+        tool.body.position = disc.body.position = (x, y)
+        disc.shape.unsafe_set_radius(float(rng.uniform(1, 60)))
+        for compiled in (True, False):
+            answers[compiled].append(tuple(
+                _ShapeHits(sim.space, shapes, solids_only, compiled)()
+                for shapes in (tool.shapes, [disc.shape])))
+    assert answers[True] == answers[False]
+
+
+def test_compiled_shape_query_finds_overlaps_and_free_points():
+    from puzzles.world import ToolProbe
+
+    puzzle = load_puzzle("Basic")
+    sim = puzzle.new_simulation()
+    found = set()
+    for action in puzzle.action_space.sample(100, np.random.default_rng(0)):
+        parts, x, y, _ = puzzle.action_space.placement(puzzle.action_space.check(action))
+        found.add(ToolProbe(sim, parts, compiled=True).overlaps(x, y))
+    assert found == {True, False}

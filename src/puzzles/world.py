@@ -28,6 +28,11 @@ from puzzles.goals import GoalTracker, make_tracker
 from puzzles.physics import Physics
 from puzzles.spec import MAX_COORDINATE, PuzzleFormatError, PuzzleSpec, within_bounds
 
+try:  # built by setup.py (cffi); without it pymunk's shape_query gives the same answers
+    from puzzles import _shape_query as _compiled_query
+except ImportError:  # pragma: no cover - a source tree that was never built
+    _compiled_query = None
+
 COLTYPE_SOLID = 100
 COLTYPE_SENSOR = 101
 COLTYPE_PLACED = 102
@@ -544,6 +549,44 @@ class Simulation:
         return frozenset(found)
 
 
+def _void(cdata) -> object:
+    """A pymunk cdata pointer as a ``void *`` of the compiled query's own ffi."""
+    return _compiled_query.ffi.cast("void *", int(_cp_ffi.cast("uintptr_t", cdata)))
+
+
+class _ShapeHits:
+    r"""Whether query shapes touch any shape of a space (sensors left out when
+    ``solids_only``): Chipmunk's shape query, its hits counted in C (``puzzles._shape_query``)
+    where that was built, else through pymunk's :meth:`~pymunk.Space.shape_query`, which builds
+    a Python contact set per hit. The answers are the same (tested)."""
+
+    def __init__(self, space: pm.Space, shapes: Sequence[pm.Shape], solids_only: bool,
+                 compiled: bool | None = None):
+        self.space, self.shapes, self.solids_only = space, list(shapes), solids_only
+        self.compiled = _compiled_query is not None if compiled is None else compiled
+        if self.compiled:
+            if _compiled_query is None:
+                raise RuntimeError("the compiled shape query (puzzles._shape_query) was not "
+                                   "built; reinstall the package with a C compiler")
+            self._args = [(_QUERY_FN, _SENSOR_FN, _void(space._space), _void(shape._shape),
+                           int(solids_only)) for shape in self.shapes]
+
+    def __call__(self) -> bool:
+        if self.compiled:
+            hits = _compiled_query.lib.shape_query_hits
+            return any(hits(*args) for args in self._args)
+        if self.solids_only:
+            return any(not h.shape.sensor for s in self.shapes for h in self.space.shape_query(s))
+        return any(self.space.shape_query(s) for s in self.shapes)
+
+
+if _compiled_query is not None:
+    from pymunk._chipmunk import ffi as _cp_ffi
+
+    _QUERY_FN = _void(_cp_ffi.addressof(_cp, "cpSpaceShapeQuery"))
+    _SENSOR_FN = _void(_cp_ffi.addressof(_cp, "cpShapeGetSensor"))
+
+
 class ToolProbe:
     r"""Overlap checks of one tool at many placement points on an unchanging world.
 
@@ -554,7 +597,8 @@ class ToolProbe:
     :func:`~puzzles.geometry.translate`).
     """
 
-    def __init__(self, sim: Simulation, parts: Sequence[Sequence[Sequence[float]]]):
+    def __init__(self, sim: Simulation, parts: Sequence[Sequence[Sequence[float]]],
+                 compiled: bool | None = None):
         self.space = sim.space
         self.body = pm.Body(1, 1)
         self.shapes = []
@@ -563,39 +607,33 @@ class ToolProbe:
             shape.collision_type = COLTYPE_CHECKER
             shape.sensor = True
             self.shapes.append(shape)
-        if not sim.physics.placement.sensors_block:
-            self.overlaps = self._overlaps_solids  # keeps the usual check free of the filter
+        self._hits = _ShapeHits(self.space, self.shapes,
+                                not sim.physics.placement.sensors_block, compiled)
 
     def overlaps(self, x: float, y: float) -> bool:
         r"""Whether the tool placed at ``(x, y)`` overlaps any shape (sensors included unless
         the placement rule says they do not block)."""
         self.body.position = (x, y)
-        return any(self.space.shape_query(s) for s in self.shapes)
-
-    def _overlaps_solids(self, x: float, y: float) -> bool:
-        self.body.position = (x, y)
-        return any(not h.shape.sensor for s in self.shapes for h in self.space.shape_query(s))
+        return self._hits()
 
 
 class DiscProbe:
     r"""Overlap checks of discs of any radius at many points on an unchanging world (one
     sensor circle on a free body, moved and resized per query)."""
 
-    def __init__(self, sim: Simulation):
+    def __init__(self, sim: Simulation, compiled: bool | None = None):
         self.space = sim.space
         self.body = pm.Body(1, 1)
         self.shape = pm.Circle(self.body, 1.0)
         self.shape.collision_type = COLTYPE_CHECKER
         self.shape.sensor = True
-        self.solids_only = not sim.physics.placement.sensors_block
         self.overlap = sim.physics.placement.disc_overlap
+        self._hits = _ShapeHits(self.space, [self.shape],
+                                not sim.physics.placement.sensors_block, compiled)
 
     def overlaps(self, x: float, y: float, radius: float) -> bool:
         r"""Whether a disc of ``radius`` centred on ``(x, y)`` overlaps any shape (sensors
         included unless the placement rule says they do not block)."""
         self.body.position = (x, y)
         self.shape.unsafe_set_radius(max(radius - self.overlap, 1e-9))
-        hits = self.space.shape_query(self.shape)
-        if self.solids_only:
-            hits = [h for h in hits if not h.shape.sensor]
-        return len(hits) > 0
+        return self._hits()
