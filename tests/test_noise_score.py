@@ -597,3 +597,28 @@ def test_imagined_score_of_doing_nothing_is_zero(unsupport, basic):
     assert imagined_score(basic, sim, SOLVING, 0) == score(basic, sim.run(SOLVING, seed=0),
                                                            d_0=goal_distance(basic,
                                                                              sim.baseline(0)))
+
+
+def test_compiled_body_reads_are_built():
+    # The package installs them (setup.py); without them rollouts read states through pymunk.
+    from puzzles import rollout
+    assert rollout._compiled is not None
+
+
+@settings(max_examples=10, deadline=None)
+@given(level=st.sampled_from(["Basic", "Unsupport", "Catapult", "Chaining", "Falling_A"]),
+       seed=st.integers(0, 2**32 - 1), settle=st.booleans())
+def test_compiled_and_pymunk_body_reads_give_the_same_rollouts(level, seed, settle):
+    from puzzles.rollout import prefer_compiled_reads
+
+    puzzle = load_puzzle(level)
+    rule = SettleRule() if settle else None
+    for action in [None, *puzzle.action_space.sample(3, np.random.default_rng(seed))]:
+        runs = []
+        for compiled in (True, False):
+            with prefer_compiled_reads(compiled):
+                runs.append(puzzle.run(action, settle=rule))
+        a, b = runs
+        assert _same_rollout(a, b) and a.names == b.names
+        assert np.array_equal(a.velocities, b.velocities) and np.array_equal(a.boxes, b.boxes)
+        assert np.array_equal(a.times, b.times)

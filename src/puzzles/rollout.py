@@ -12,15 +12,23 @@ resting contacts jittering so that bodies never fall asleep.
 from __future__ import annotations
 
 import math
+from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from enum import Enum
 from typing import Any
 
 import numpy as np
+from pymunk._chipmunk import ffi as _cp_ffi
 from pymunk._chipmunk import lib as _cp
 
 from puzzles.goals import NOT_IN
 from puzzles.world import Simulation
+
+try:  # built by setup.py (cffi); without it pymunk's calls give the same values
+    from puzzles import _body_states as _compiled
+except ImportError:  # pragma: no cover - a source tree that was never built
+    _compiled = None
 
 
 class Status(str, Enum):
@@ -95,14 +103,69 @@ class SettleRule:
                          f"got {value!r}")
 
 
-def _still(bodies: list, rule: SettleRule) -> bool:
-    """Whether every Chipmunk body in ``bodies`` is below the rule's speeds."""
-    v2, w = rule.speed ** 2, rule.angular_speed
-    for b in bodies:
-        v = _cp.cpBodyGetVelocity(b)
-        if v.x * v.x + v.y * v.y >= v2 or abs(_cp.cpBodyGetAngularVelocity(b)) >= w:
-            return False
-    return True
+class _Bodies:
+    r"""Chipmunk bodies read at every clock step: their states (position, angle, velocity) and
+    whether all are still. Read in C (``puzzles._body_states``) where that was built, else
+    through pymunk's per-body calls; the values are the same doubles either way."""
+
+    def __init__(self, bodies: list, compiled: bool | None = None):
+        self.bodies = bodies
+        self.compiled = (_compiled is not None and _prefer_compiled) if compiled is None \
+            else compiled
+        if self.compiled:
+            if _compiled is None:
+                raise RuntimeError("the compiled body reads (puzzles._body_states) were not "
+                                   "built; reinstall the package with a C compiler")
+            self._c_bodies = _compiled.ffi.new("void *[]", [_void(b) for b in bodies])
+
+    def states(self, out: np.ndarray) -> None:
+        r"""Write the ``n x 5`` states ``(x, y, angle, vx, vy)`` into the C-contiguous
+        float64 row ``out``."""
+        if self.compiled:
+            _compiled.lib.read_states(_READER, len(self.bodies), self._c_bodies,
+                                      _compiled.ffi.from_buffer("double[]", out))
+            return
+        for i, b in enumerate(self.bodies):
+            p, v = _cp.cpBodyGetPosition(b), _cp.cpBodyGetVelocity(b)
+            out[i] = (p.x, p.y, _cp.cpBodyGetAngle(b), v.x, v.y)
+
+    def still(self, rule: SettleRule) -> bool:
+        r"""Whether every body is below the rule's speeds."""
+        v2, w = rule.speed ** 2, rule.angular_speed
+        if self.compiled:
+            return bool(_compiled.lib.all_still(_READER, len(self.bodies), self._c_bodies, v2, w))
+        for b in self.bodies:
+            v = _cp.cpBodyGetVelocity(b)
+            if v.x * v.x + v.y * v.y >= v2 or abs(_cp.cpBodyGetAngularVelocity(b)) >= w:
+                return False
+        return True
+
+
+_prefer_compiled = True
+
+
+@contextmanager
+def prefer_compiled_reads(enabled: bool) -> Iterator[None]:
+    r"""Within the block, rollouts read body states in C only if ``enabled`` (e.g. to time the
+    two side by side; the rollouts are the same either way)."""
+    global _prefer_compiled
+    previous, _prefer_compiled = _prefer_compiled, bool(enabled)
+    try:
+        yield
+    finally:
+        _prefer_compiled = previous
+
+
+def _void(cdata: Any) -> Any:
+    """A pymunk cdata pointer as a ``void *`` of the compiled reads' own ffi."""
+    return _compiled.ffi.cast("void *", int(_cp_ffi.cast("uintptr_t", cdata)))
+
+
+if _compiled is not None:
+    _READER = _compiled.ffi.new("body_reader *", {
+        name: _void(_cp_ffi.addressof(_cp, fn)) for name, fn in (
+            ("position", "cpBodyGetPosition"), ("velocity", "cpBodyGetVelocity"),
+            ("angle", "cpBodyGetAngle"), ("angular_velocity", "cpBodyGetAngularVelocity"))})
 
 
 @dataclass
@@ -153,30 +216,33 @@ class Rollout:
 
 
 class _Recorder:
-    """Reads body states every clock step; boxes are derived afterwards with numpy."""
+    """Reads body states every clock step into a growing ``T x n x 5`` array; boxes are
+    derived afterwards with numpy."""
 
-    def __init__(self, sim: Simulation):
+    def __init__(self, sim: Simulation, compiled: bool | None = None):
         self.entities = sim.dynamic_entities()
-        self.bodies = [e.body._body for e in self.entities]  # Chipmunk handles: fast reads
+        self.bodies = _Bodies([e.body._body for e in self.entities], compiled)  # Chipmunk handles
         self.names = [e.name for e in self.entities]
         self.times: list[float] = []
-        self.rows: list[list[tuple[float, ...]]] = []
+        self.data = np.empty((64, len(self.entities), 5))
+
+    def _next_row(self, t: float) -> np.ndarray:
+        i = len(self.times)
+        if i == len(self.data):
+            self.data = np.concatenate([self.data, np.empty_like(self.data)])
+        self.times.append(t)
+        return self.data[i]
 
     def record(self, t: float) -> None:
-        self.times.append(t)
-        row = []
-        for b in self.bodies:
-            p, v = _cp.cpBodyGetPosition(b), _cp.cpBodyGetVelocity(b)
-            row.append((p.x, p.y, _cp.cpBodyGetAngle(b), v.x, v.y))
-        self.rows.append(row)
+        self.bodies.states(self._next_row(t))
 
     def repeat_last(self, t: float) -> None:
-        self.times.append(t)
-        self.rows.append(self.rows[-1])
+        previous = self.data[len(self.times) - 1]
+        self._next_row(t)[:] = previous
 
     def fill(self, rollout: Rollout) -> Rollout:
         n = len(self.names)
-        data = np.array(self.rows, dtype=float).reshape(len(self.rows), n, 5)
+        data = self.data[:len(self.times)].copy()
         rollout.names = self.names
         rollout.times = np.array(self.times)
         rollout.positions = data[:, :, 0:2]
@@ -185,7 +251,7 @@ class _Recorder:
         rollout.boxes = (
             np.stack([_boxes(e, data[:, i]) for i, e in enumerate(self.entities)], axis=1)
             if n
-            else np.zeros((len(self.rows), 0, 4))
+            else np.zeros((len(self.times), 0, 4))
         )
         return rollout
 
@@ -216,7 +282,8 @@ def simulate(
         rec.record(0.0)
     t = 0.0
     frozen = False  # asleep, or settled: the bodies never move again
-    bodies = [e.body._body for e in sim.dynamic_entities()] if settle else []
+    bodies = (rec.bodies if rec else _Bodies([e.body._body for e in sim.dynamic_entities()])
+              ) if settle else None
     still_since = None
     while True:
         if frozen:
@@ -228,7 +295,7 @@ def simulate(
             rec.repeat_last(t) if frozen else rec.record(t)
         frozen = frozen or (stop_when_asleep and sim.all_asleep())
         if settle is not None and not frozen:
-            if sim.tracker.time_in() == NOT_IN and _still(bodies, settle):
+            if sim.tracker.time_in() == NOT_IN and bodies.still(settle):
                 still_since = t if still_since is None else still_since
                 frozen = t - still_since >= settle.duration - 1e-9
             else:
