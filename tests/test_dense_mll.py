@@ -132,3 +132,16 @@ def test_kernel_keeps_no_parts_that_carry_a_graph():
     kernel = PhysicsInformedKernel(EFFECTS, detach_effects=False)
     kernel.forward(X, X).sum().backward()
     assert kernel._gram_cache is None and X.grad is not None
+
+
+def test_kernel_notices_an_override_of_the_cached_effects():
+    from pik_kernel import CachedEffects
+
+    X, _ = _data(4, 8)
+    effects = CachedEffects(EFFECTS)
+    kernel = PhysicsInformedKernel(effects)
+    before = kernel.forward(X, X)
+    effects.override(X[0], torch.tensor([[1.0, 0.0], [0.0, 2.0]], dtype=torch.float64))
+    after = kernel.forward(X, X)
+    assert not torch.equal(before, after)
+    assert torch.equal(after, PhysicsInformedKernel(effects).forward(X, X.clone()))

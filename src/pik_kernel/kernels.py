@@ -71,6 +71,7 @@ class _GramParts(NamedTuple):
     x2: Tensor
     versions: tuple[int, int]
     effect_model: EffectModel
+    revision: int | None
     cos: Tensor
     abs_dr: Tensor
 
@@ -351,18 +352,22 @@ class PhysicsInformedKernel(Kernel):
         The parts of the last pair of inputs are kept while they carry no autograd graph: a
         GP fit evaluates the kernel on its unchanged training inputs hundreds of times, and
         only the magnitude scale changes between the calls. The inputs are recognised as the
-        same tensor objects, unmodified (``_version``), through the same effect model.
+        same tensor objects, unmodified (``_version``), through the same effect model at the
+        same ``revision`` (:class:`~pik_kernel.effects.cache.CachedEffects` counts its
+        overrides); an effect model changed in any other way is not noticed.
         """
         cached = getattr(self, "_gram_cache", None)
         if cached is not None and cached.x1 is x1 and cached.x2 is x2 \
                 and cached.versions == (x1._version, x2._version) \
-                and cached.effect_model is self.effect_model:
+                and cached.effect_model is self.effect_model \
+                and cached.revision == getattr(self.effect_model, "revision", None):
             return cached.cos, cached.abs_dr
         u1, r1, u2, r2 = self._pair_features(x1, x2)
         cos = u1.transpose(-3, -2) @ u2.transpose(-3, -2).transpose(-1, -2)  # b x D x n x m
         abs_dr = (r1.transpose(-1, -2).unsqueeze(-1) - r2.transpose(-1, -2).unsqueeze(-2)).abs()
         self._gram_cache = None if cos.requires_grad or abs_dr.requires_grad else _GramParts(
-            x1, x2, (x1._version, x2._version), self.effect_model, cos, abs_dr)
+            x1, x2, (x1._version, x2._version), self.effect_model,
+            getattr(self.effect_model, "revision", None), cos, abs_dr)
         return cos, abs_dr
 
     def extra_repr(self) -> str:

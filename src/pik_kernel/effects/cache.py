@@ -73,6 +73,7 @@ class CachedEffects(nn.Module):
         model: The wrapped effect model.
         hits: Number of action rows answered from the cache.
         misses: Number of action rows sent to the wrapped model.
+        revision: Number of changes to cached values (:meth:`override`, :meth:`clear`).
     """
 
     def __init__(self, model: EffectModel, max_size: int | None = None) -> None:
@@ -101,6 +102,9 @@ class CachedEffects(nn.Module):
         self._last: tuple[Tensor, int, Tensor] | None = None
         self.hits = 0
         self.misses = 0
+        # Counts the changes to cached values (overrides, clears), so that a kernel keeping
+        # results derived from them (PhysicsInformedKernel's Gram parts) can tell they changed.
+        self.revision = 0
 
     def __len__(self) -> int:
         return len(self._cache)
@@ -109,6 +113,7 @@ class CachedEffects(nn.Module):
         r"""Empty the cache (overrides included) and reset the hit/miss counters."""
         self._cache.clear()
         self._last = None
+        self.revision += 1
         self.hits = 0
         self.misses = 0
 
@@ -204,6 +209,7 @@ class CachedEffects(nn.Module):
         key = _row_keys(row)[0]
         self._cache[key] = value
         self._last = None
+        self.revision += 1
         self._evict([key])
         return value
 
