@@ -54,12 +54,12 @@ handler is installed: the mental simulator is then exactly the true simulator.
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import math
 import weakref
 from collections import OrderedDict
-from collections.abc import Callable, Iterator
-from contextlib import contextmanager
+from collections.abc import Callable
 from dataclasses import dataclass, fields
 from typing import Any
 
@@ -67,6 +67,7 @@ import numpy as np
 import pymunk as pm
 from pymunk._chipmunk_cffi import ffi, lib
 
+from puzzles.compiled import Preference, chipmunk_function, load, void_pointer
 from puzzles.physics import Physics
 from puzzles.puzzle import Puzzle
 from puzzles.rollout import Rollout, SettleRule
@@ -422,7 +423,7 @@ def collision_noise(params: NoiseParams, rng: np.random.Generator, *,
     if compiled and _compiled is None:
         raise RuntimeError("the compiled collision noise (puzzles._collision_noise) was not "
                            "built: reinstall the package with a C compiler (pip install -e .)")
-    use_compiled = (_compiled is not None and _prefer_compiled) if compiled is None else compiled
+    use_compiled = (_compiled is not None and _PREFERENCE.enabled) if compiled is None else compiled
     sd_dir, sd_e = params.collision_direction, params.collision_elasticity
 
     def install(sim: Simulation) -> None:
@@ -500,28 +501,19 @@ def _install_python(handlers: list[Any], rng: np.random.Generator, sd_e: float, 
 
 
 # ---- the compiled callback ----------------------------------------------------------------
-try:  # built by setup.py (cffi); without it the Python callback gives the same rollouts
-    from puzzles import _collision_noise as _compiled
-except ImportError:  # pragma: no cover - a source tree that was never built
-    _compiled = None
+_compiled = load("_collision_noise")  # without it the Python callback gives the same rollouts
 
 COMPILED = _compiled is not None
 """Whether the compiled collision-noise callback was built (see :func:`collision_noise`)."""
 
-_prefer_compiled = True
+_PREFERENCE = Preference()
 
 
-@contextmanager
-def prefer_compiled_noise(enabled: bool) -> Iterator[None]:
+def prefer_compiled_noise(enabled: bool) -> contextlib.AbstractContextManager[None]:
     r"""Within the block, hooks made by :func:`collision_noise` with ``compiled=None`` use
     the compiled callback only if ``enabled`` (e.g. to time the two side by side; the
     rollouts are the same either way)."""
-    global _prefer_compiled
-    previous, _prefer_compiled = _prefer_compiled, bool(enabled)
-    try:
-        yield
-    finally:
-        _prefer_compiled = previous
+    return _PREFERENCE.prefer(enabled)
 
 if _compiled is not None:
     @_compiled.ffi.def_extern()
@@ -541,19 +533,16 @@ class _CompiledNoise:
     def __init__(self, space: pm.Space, rng: np.random.Generator, sd_e: float, sd_dir: float,
                  copy_first_point: bool):
         cffi, clib = _compiled.ffi, _compiled.lib
-
-        def pointer(name: str) -> Any:
-            return cffi.cast("void *", _address(ffi.addressof(lib, name)))
-
         self._handle = cffi.new_handle(rng)
         state = clib.noise_new(
-            pointer("cpArbiterGetRestitution"), pointer("cpArbiterSetRestitution"),
-            pointer("cpArbiterGetContactPointSet"), pointer("cpArbiterSetContactPointSet"),
+            *(chipmunk_function(_compiled, name) for name in (
+                "cpArbiterGetRestitution", "cpArbiterSetRestitution",
+                "cpArbiterGetContactPointSet", "cpArbiterSetContactPointSet")),
             sd_e, sd_dir, int(copy_first_point), self._handle, _BLOCK)
         if state == cffi.NULL:
             raise MemoryError("could not allocate the collision-noise state")
         self._state = cffi.gc(state, clib.noise_free)
-        self._space = cffi.cast("void *", _address(space._space))
+        self._space = void_pointer(_compiled, space._space)
         self.registered = bool(clib.noise_register(self._space, self._state))
         if self.registered:
             weakref.finalize(self, clib.noise_unregister, self._space, self._state)

@@ -11,24 +11,21 @@ resting contacts jittering so that bodies never fall asleep.
 
 from __future__ import annotations
 
+import contextlib
 import math
-from collections.abc import Iterator
-from contextlib import contextmanager
 from dataclasses import dataclass, field
 from enum import Enum
 from typing import Any
 
 import numpy as np
-from pymunk._chipmunk import ffi as _cp_ffi
 from pymunk._chipmunk import lib as _cp
 
+from puzzles.compiled import Preference, chipmunk_function, load, void_pointer
 from puzzles.goals import NOT_IN
 from puzzles.world import Simulation
 
-try:  # built by setup.py (cffi); without it pymunk's calls give the same values
-    from puzzles import _body_states as _compiled
-except ImportError:  # pragma: no cover - a source tree that was never built
-    _compiled = None
+_compiled = load("_body_states")  # without it, pymunk's calls give the same values
+_PREFERENCE = Preference()
 
 
 class Status(str, Enum):
@@ -110,13 +107,14 @@ class _Bodies:
 
     def __init__(self, bodies: list, compiled: bool | None = None):
         self.bodies = bodies
-        self.compiled = (_compiled is not None and _prefer_compiled) if compiled is None \
+        self.compiled = (_compiled is not None and _PREFERENCE.enabled) if compiled is None \
             else compiled
         if self.compiled:
             if _compiled is None:
                 raise RuntimeError("the compiled body reads (puzzles._body_states) were not "
                                    "built; reinstall the package with a C compiler")
-            self._c_bodies = _compiled.ffi.new("void *[]", [_void(b) for b in bodies])
+            self._c_bodies = _compiled.ffi.new("void *[]",
+                                               [void_pointer(_compiled, b) for b in bodies])
 
     def states(self, out: np.ndarray) -> None:
         r"""Write the ``n x 5`` states ``(x, y, angle, vx, vy)`` into the C-contiguous
@@ -141,29 +139,15 @@ class _Bodies:
         return True
 
 
-_prefer_compiled = True
-
-
-@contextmanager
-def prefer_compiled_reads(enabled: bool) -> Iterator[None]:
+def prefer_compiled_reads(enabled: bool) -> contextlib.AbstractContextManager[None]:
     r"""Within the block, rollouts read body states in C only if ``enabled`` (e.g. to time the
     two side by side; the rollouts are the same either way)."""
-    global _prefer_compiled
-    previous, _prefer_compiled = _prefer_compiled, bool(enabled)
-    try:
-        yield
-    finally:
-        _prefer_compiled = previous
-
-
-def _void(cdata: Any) -> Any:
-    """A pymunk cdata pointer as a ``void *`` of the compiled reads' own ffi."""
-    return _compiled.ffi.cast("void *", int(_cp_ffi.cast("uintptr_t", cdata)))
+    return _PREFERENCE.prefer(enabled)
 
 
 if _compiled is not None:
     _READER = _compiled.ffi.new("body_reader *", {
-        name: _void(_cp_ffi.addressof(_cp, fn)) for name, fn in (
+        name: chipmunk_function(_compiled, fn) for name, fn in (
             ("position", "cpBodyGetPosition"), ("velocity", "cpBodyGetVelocity"),
             ("angle", "cpBodyGetAngle"), ("angular_velocity", "cpBodyGetAngularVelocity"))})
 

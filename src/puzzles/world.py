@@ -24,14 +24,12 @@ from pymunk._chipmunk import lib as _cp
 
 from puzzles import geometry
 from puzzles.actions import Placement
+from puzzles.compiled import chipmunk_function, load, void_pointer
 from puzzles.goals import GoalTracker, make_tracker
 from puzzles.physics import Physics
 from puzzles.spec import MAX_COORDINATE, PuzzleFormatError, PuzzleSpec, within_bounds
 
-try:  # built by setup.py (cffi); without it pymunk's shape_query gives the same answers
-    from puzzles import _shape_query as _compiled_query
-except ImportError:  # pragma: no cover - a source tree that was never built
-    _compiled_query = None
+_compiled_query = load("_shape_query")  # without it, pymunk's shape_query gives the same answers
 
 COLTYPE_SOLID = 100
 COLTYPE_SENSOR = 101
@@ -549,11 +547,6 @@ class Simulation:
         return frozenset(found)
 
 
-def _void(cdata) -> object:
-    """A pymunk cdata pointer as a ``void *`` of the compiled query's own ffi."""
-    return _compiled_query.ffi.cast("void *", int(_cp_ffi.cast("uintptr_t", cdata)))
-
-
 class _ShapeHits:
     r"""Whether query shapes touch any shape of a space (sensors left out when
     ``solids_only``): Chipmunk's shape query, its hits counted in C (``puzzles._shape_query``)
@@ -568,8 +561,10 @@ class _ShapeHits:
             if _compiled_query is None:
                 raise RuntimeError("the compiled shape query (puzzles._shape_query) was not "
                                    "built; reinstall the package with a C compiler")
-            self._args = [(_QUERY_FN, _SENSOR_FN, _void(space._space), _void(shape._shape),
-                           int(solids_only)) for shape in self.shapes]
+            space_ptr = void_pointer(_compiled_query, space._space)
+            self._args = [(_QUERY_FN, _SENSOR_FN, space_ptr,
+                           void_pointer(_compiled_query, shape._shape), int(solids_only))
+                          for shape in self.shapes]
 
     def __call__(self) -> bool:
         if self.compiled:
@@ -581,10 +576,8 @@ class _ShapeHits:
 
 
 if _compiled_query is not None:
-    from pymunk._chipmunk import ffi as _cp_ffi
-
-    _QUERY_FN = _void(_cp_ffi.addressof(_cp, "cpSpaceShapeQuery"))
-    _SENSOR_FN = _void(_cp_ffi.addressof(_cp, "cpShapeGetSensor"))
+    _QUERY_FN = chipmunk_function(_compiled_query, "cpSpaceShapeQuery")
+    _SENSOR_FN = chipmunk_function(_compiled_query, "cpShapeGetSensor")
 
 
 class ToolProbe:
