@@ -447,8 +447,9 @@ def test_hyperparameters_are_refitted_per_round_or_per_attempt(basic, monkeypatc
                                 act_threshold=float("inf"), refit=refit)
     agent = CausalPIKAgent(config)
     fitted, hypers = [], []
+    real_fit = gp_module.fit_gpytorch_mll
     monkeypatch.setattr(gp_module, "fit_gpytorch_mll",
-                        lambda mll, _f=gp_module.fit_gpytorch_mll: fitted.append(1) or _f(mll))
+                        lambda mll, **kw: fitted.append(1) or real_fit(mll, **kw))
     original = agent._fit
 
     def spy(state, robust, attempt):
