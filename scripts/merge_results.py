@@ -44,14 +44,18 @@ def merge(paths: list[Path]) -> tuple[list[bytes], dict]:
         ``(lines, info)``: the kept lines, and ``{"levels", "seeds", "repeats", "dropped"}``.
 
     Raises:
-        SystemExit: the files hold several labels, or a repeated run differs.
+        SystemExit: a record is unreadable, the files hold several labels, or a repeated run
+            differs.
     """
     kept: dict[tuple, tuple[bytes, dict]] = {}
     repeats = 0
     for path in paths:
-        for line in _lines(path):
-            record = json.loads(line)
-            key = record_key(record)
+        for i, line in enumerate(_lines(path), 1):
+            try:
+                record = json.loads(line)
+                key = record_key(record)
+            except (ValueError, KeyError, TypeError) as err:
+                sys.exit(f"{path}: record {i} is unreadable ({err})")
             if key in kept:
                 if _outcome(kept[key][1]) != _outcome(record):
                     sys.exit(f"{path}: run {key} differs from the earlier copy")
