@@ -4,7 +4,7 @@
 # null}). Configs are nested by section (docs/agents.md); flat ones still work, with a warning.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-.venv/bin/pik-bench vt --agent causal-pik --runs 29 --out results/vt-causal-pik.jsonl --no-progress
+.venv/bin/pik-bench vt --agent causal-pik --runs 100 --out results/vt-causal-pik.jsonl --no-progress
 .venv/bin/pik-bench vt --agent causal-pik --label causal-pik-oracle --runs 50 --no-progress \
   --config '{"effects": {"model": "simulator"}}' --out results/vt-causal-pik-oracle.jsonl
 .venv/bin/pik-bench vt --agent random --runs 100 --out results/vt-random.jsonl --no-progress
