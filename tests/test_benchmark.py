@@ -201,6 +201,9 @@ def test_runner_writes_one_line_per_run(fake, tmp_path):
     assert r["attempts_to_solve"] == fake_solve_at(r["puzzle"], r["seed"], 10)
     assert isinstance(r["attempts"][0]["solved"], bool) and r["wall_time"] >= 0
     assert Episode.from_dict(r).attempts_to_solve == r["attempts_to_solve"]
+    assert set(r["platform"]) == {"machine", "cpu", "numpy", "numpy_simd", "torch",
+                                  "torch_cpu"}
+    assert r["platform"]["numpy"] == np.__version__ and r["platform"]["machine"]
 
 
 def test_runner_resumes_without_loss_or_duplicates(fake, tmp_path, monkeypatch):

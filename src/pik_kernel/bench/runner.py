@@ -11,7 +11,9 @@ run is done again). An example is in :mod:`pik_kernel.bench`.
 
 from __future__ import annotations
 
+import functools
 import json
+import platform
 import socket
 import time
 import traceback
@@ -74,8 +76,8 @@ def run_one(task: RunTask) -> dict:
     The record is the agent's :meth:`Episode.to_dict` (``puzzle`` and ``seed`` are the task's)
     plus ``label``, ``agent_key``, ``config`` (the overrides), ``settings`` (the agent's full
     dataclass config, if it has one), ``wall_time`` (seconds in ``solve``),
-    ``finished_at``, ``host`` and ``format``; a level loaded from a file adds ``puzzle_file``
-    (its path).
+    ``finished_at``, ``host``, ``platform`` (:func:`platform_signature`) and ``format``; a level
+    loaded from a file adds ``puzzle_file`` (its path).
 
     Args:
         task: the run.
@@ -96,7 +98,7 @@ def run_one(task: RunTask) -> dict:
         puzzle=task.puzzle, seed=task.seed, label=task.label, agent_key=task.agent_key,
         config=task.config, settings=agent_settings(agent), wall_time=wall,
         finished_at=datetime.now(timezone.utc).isoformat(timespec="seconds"),
-        host=socket.gethostname(), format=RECORD_FORMAT,
+        host=socket.gethostname(), platform=dict(platform_signature()), format=RECORD_FORMAT,
     )
     if task.source is not None:
         rec["puzzle_file"] = task.source
@@ -105,6 +107,41 @@ def run_one(task: RunTask) -> dict:
     rec.setdefault("agent", task.label)
     rec.setdefault("max_attempts", task.max_attempts)
     return rec
+
+
+@functools.cache
+def platform_signature() -> dict[str, Any]:
+    r"""What decides the last bits of a run's floating point, beside the code and the seed.
+
+    Runs replay action for action on a machine like the one that made them; on a CPU whose
+    vector extensions differ, numpy's and torch's kernels may round differently in the last
+    bit, and a later decision can then go another way (docs/results.md, "Replays across
+    machines"). Records carry this so that such a difference can be told from a change.
+
+    Returns:
+        ``{"machine", "cpu", "numpy", "numpy_simd", "torch", "torch_cpu"}``: the architecture,
+        the CPU's model name (where ``/proc/cpuinfo`` gives it), numpy's release and the SIMD
+        extensions it found, torch's release and its CPU capability (e.g. ``"AVX2"``).
+    """
+    import numpy as np
+    import torch
+
+    try:
+        simd = np.show_config(mode="dicts")["SIMD Extensions"]["found"]
+    except (TypeError, KeyError):  # numpy < 1.25 has no mode="dicts"
+        simd = None
+    return {"machine": platform.machine(), "cpu": _cpu_model(), "numpy": np.__version__,
+            "numpy_simd": simd, "torch": torch.__version__,
+            "torch_cpu": torch.backends.cpu.get_cpu_capability()}
+
+
+def _cpu_model() -> str | None:
+    try:
+        with open("/proc/cpuinfo", encoding="utf-8") as f:
+            return next((line.split(":", 1)[1].strip() for line in f
+                         if line.startswith("model name")), None)
+    except OSError:  # not Linux
+        return platform.processor() or None
 
 
 def failed_run(task: RunTask, error: str) -> dict:

@@ -1,7 +1,8 @@
 r"""The results file: JSON Lines, one record per run, appended safely and read leniently.
 
 A record is one run's :meth:`Episode.to_dict` plus the runner's fields (``label``,
-``agent_key``, ``config``, ``settings``, ``wall_time``, ``finished_at``, ``host``, ``format``).
+``agent_key``, ``config``, ``settings``, ``wall_time``, ``finished_at``, ``host``,
+``platform``, ``format``).
 :class:`Appender` writes each record as one line, flushed and fsynced, holding the file's lock;
 :func:`read_results` skips unreadable lines (a truncated last line after a crash) with a
 :class:`ResultsFileWarning`, and reads ``.gz`` files (the archives in ``docs/results/``).
