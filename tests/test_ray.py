@@ -13,6 +13,7 @@ import faulthandler
 import json
 import os
 import re
+import secrets
 import shutil
 import socket
 import subprocess
@@ -55,7 +56,13 @@ def _env() -> dict[str, str]:
 
 @pytest.fixture(scope="module")
 def cluster():
-    r"""The address of a one-node Ray cluster of 2 CPUs, as ``ray start --head`` makes one."""
+    r"""The address of a one-node Ray cluster of 2 CPUs, as ``ray start --head`` makes one.
+
+    Ray 2.61 and later require a token on every cluster; this one gets a fresh token through
+    ``RAY_AUTH_TOKEN``, set for this process (the driver) and its subprocesses while it runs
+    (earlier releases ignore it)."""
+    previous_token = os.environ.get("RAY_AUTH_TOKEN")
+    os.environ["RAY_AUTH_TOKEN"] = secrets.token_hex(32)
     temp = Path(tempfile.mkdtemp(prefix="pik-ray-"))  # short: Ray's socket paths must fit
     ports = [_free_port() for _ in range(5)]
     log = (temp / "head.log").open("w")
@@ -87,6 +94,10 @@ def cluster():
             head.wait()
         log.close()
         shutil.rmtree(temp, ignore_errors=True)
+        if previous_token is None:
+            os.environ.pop("RAY_AUTH_TOKEN", None)
+        else:
+            os.environ["RAY_AUTH_TOKEN"] = previous_token
 
 
 @pytest.fixture(autouse=True)
