@@ -47,8 +47,11 @@ def _fake_rollout(c: np.ndarray, angles: np.ndarray) -> Rollout:
                    velocities=np.zeros_like(c), boxes=boxes, placed="PLACED")
 
 
+# Coordinates under 1e-6 px are drawn as 0: below about 1e-154 a squared distance underflows,
+# and torch's norm (which avoids that) and numpy's (which does not) then find different closest
+# approaches. No rollout has such coordinates.
 @settings(max_examples=60, deadline=None)
-@given(arrays(np.float64, (61, 3, 2), elements=st.floats(0, 600)),
+@given(arrays(np.float64, (61, 3, 2), elements=st.floats(0, 600).map(lambda v: v * (v >= 1e-6))),
        arrays(np.float64, (61, 3), elements=st.floats(-7, 7)),
        st.sampled_from(["velocity", "velocity+spin"]), st.floats(20, 300))
 def test_effects_from_tracks_is_the_rollout_definition(c, angles, state, threshold):
