@@ -663,6 +663,53 @@ def test_cached_effects_send_distinct_rows_in_order_of_first_appearance(rows, ba
                                             - len(seen))
 
 
+@settings(max_examples=60, deadline=None)
+@given(rows=st.lists(st.tuples(st.sampled_from([0.0, -0.0, 1.0, 2.5]), st.floats(-5, 5)),
+                     min_size=1, max_size=6),
+       batch=st.lists(st.integers(1, 4), min_size=1, max_size=2),
+       change=st.none() | st.tuples(st.integers(0, 100), st.integers(0, 100),
+                                    st.sampled_from([-0.0, 0.0, 7.0])),
+       expand=st.booleans())
+def test_cached_effects_of_repeated_batches_equal_keying_every_row(rows, batch, change, expand):
+    calls: list[torch.Tensor] = []
+
+    def counting(x):
+        calls.append(x.clone())
+        return toy_effects(x)
+
+    x = torch.tensor(rows, dtype=torch.float64)
+    actions = x.expand(*batch, *x.shape)  # b copies of one n x d tensor, as BoTorch's batch
+    if not expand or change is not None:
+        actions = actions.contiguous()
+    if change is not None:  # one copy differs in one value (-0.0 against 0.0 included)
+        flat = actions.view(-1, *x.shape)
+        flat[change[0] % len(flat), change[1] % len(x), 0] = change[2]
+    cached = CachedEffects(FunctionEffects(counting, 2))
+    got = cached(actions)
+    reference_calls = list(calls)
+    reference = CachedEffects(FunctionEffects(counting, 2))
+    expect = reference._lookup(actions)  # every row keyed, one by one
+    assert got.is_contiguous() and got.numpy().tobytes() == expect.numpy().tobytes()
+    assert len(calls) == 2 * len(reference_calls)
+    assert calls[1].numpy().tobytes() == calls[0].numpy().tobytes()  # same rows, same order
+    assert (cached.misses, cached.hits) == (reference.misses, reference.hits)
+
+
+def test_cached_effects_key_the_training_rows_once_in_a_batched_posterior(monkeypatch):
+    import pik_kernel.effects.cache as cache_module
+
+    keyed: list[int] = []
+    row_keys = cache_module._row_keys
+    monkeypatch.setattr(cache_module, "_row_keys", lambda f: keyed.append(len(f)) or row_keys(f))
+    train, test = torch.randn(30, 2, dtype=torch.float64), torch.randn(200, 1, 2,
+                                                                       dtype=torch.float64)
+    # what gpytorch's exact posterior hands the kernel: a slice of cat([train expanded, test])
+    joint = torch.cat([train.expand(200, 30, 2), test], dim=-2)[..., :30, :]
+    cached = CachedEffects(TOY)
+    assert torch.equal(cached(joint), TOY(joint))
+    assert keyed == [30] and (cached.misses, cached.hits) == (30, 200 * 30 - 30)
+
+
 @settings(max_examples=40, deadline=None)
 @given(s=st.integers(1, 4), n=st.integers(1, 16), num_objects=st.integers(1, 3),
        seed=st.integers(0, 2**31 - 1), scale=SCALES, sparse=st.booleans())

@@ -27,6 +27,37 @@ __all__ = ["CachedEffects"]
 Key = tuple[str, bytes]
 
 
+_SAME_SIZE_INT = {1: torch.uint8, 2: torch.int16, 4: torch.int32, 8: torch.int64}
+
+
+def _bits(t: Tensor) -> Tensor:
+    r"""``t`` reinterpreted as integers of its element size, so that ``==`` compares bytes
+    (``0.0`` and ``-0.0`` differ, a NaN equals itself), as the cache keys do."""
+    if t.is_floating_point() or t.is_complex():
+        return t.view(_SAME_SIZE_INT[t.element_size()])
+    return t
+
+
+def _distinct_part(actions: Tensor) -> Tensor:
+    r"""The smallest part of ``batch_shape x n x d`` actions that the rest only repeats.
+
+    A dimension (all but the last) is a repeat if it has stride 0 (``expand``), or, for the
+    batch dimensions, if every slice along it has the first slice's bytes. BoTorch's batch of
+    ``b`` one-point posteriors is the case that matters: gpytorch hands the kernel the
+    training inputs as ``b x n x d``, ``b`` copies of one ``n x d`` tensor, and keying
+    ``b * n`` rows one by one costs more than the whole posterior.
+    """
+    part = actions
+    for i in range(actions.dim() - 1):
+        if part.shape[i] < 2:
+            continue
+        first = part.narrow(i, 0, 1)
+        if part.stride(i) == 0 or (
+                i < actions.dim() - 2 and torch.equal(_bits(part), _bits(first).expand_as(part))):
+            part = first
+    return part
+
+
 def _row_keys(flat: Tensor) -> list[Key]:
     r"""Cache keys of ``m x d`` action rows: the dtype and the raw bytes of each row."""
     rows = flat.detach().cpu().contiguous()
@@ -151,8 +182,30 @@ class CachedEffects(nn.Module):
             self.hits += actions.shape[:-1].numel()
             return last[2]
         batch = actions.shape[:-1]
-        flat = actions.reshape(-1, actions.shape[-1])
         out_shape = batch + torch.Size([self.num_objects, self.effect_dim])
+        distinct = actions if live else _distinct_part(actions)
+        if distinct is not actions:
+            # Key each distinct row once, not once per repeat: the answer is the same rows'
+            # cached effects, laid out as a full query's (contiguous), so every value and
+            # every later operation on it is as if all rows had been keyed.
+            result = self._lookup(distinct)
+            self.hits += batch.numel() - distinct.shape[:-1].numel()
+            result = result.expand(out_shape).contiguous()
+        else:
+            result = self._lookup(actions)
+        if live:
+            flat = actions.reshape(-1, actions.shape[-1])
+            grad = self.model(flat).to(result).reshape(out_shape)
+            return result + (grad - grad.detach())  # the model's gradient
+        if memo:
+            self._last = (actions, actions._version, result)
+        return result
+
+    def _lookup(self, actions: Tensor) -> Tensor:
+        r"""Cached effects of ``batch_shape x n x d`` actions (rows never seen are computed,
+        in one batched call), ``batch_shape x n x D x s``, counting hits and misses."""
+        flat = actions.reshape(-1, actions.shape[-1])
+        out_shape = actions.shape[:-1] + torch.Size([self.num_objects, self.effect_dim])
         if flat.shape[0] == 0:
             return actions.new_zeros(out_shape)
         keys = _row_keys(flat)
@@ -170,13 +223,7 @@ class CachedEffects(nn.Module):
         self.hits += len(keys) - len(missing)
         result = torch.stack([self._cache[k] for k in keys]).to(actions.device)
         self._evict(keys)
-        if live:
-            grad = self.model(flat).to(result)
-            return (result + (grad - grad.detach())).reshape(out_shape)  # the model's gradient
-        result = result.reshape(out_shape)
-        if memo:
-            self._last = (actions, actions._version, result)
-        return result
+        return result.reshape(out_shape)
 
     def prefetch(self, actions: Tensor) -> None:
         r"""Compute (and cache) the effects of ``batch_shape x n x d`` actions ahead of use."""
