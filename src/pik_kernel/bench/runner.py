@@ -12,6 +12,7 @@ run is done again). An example is in :mod:`pik_kernel.bench`.
 from __future__ import annotations
 
 import functools
+import gc
 import json
 import platform
 import socket
@@ -70,6 +71,25 @@ class RunTask:
     family: str = DEFAULT_FAMILY
 
 
+_FROZEN = False
+
+
+def _freeze_long_lived_objects() -> None:
+    r"""Once per process, move every object alive so far (modules, torch, the first agent)
+    out of reach of Python's cyclic collector (``gc.freeze``).
+
+    An episode allocates many short-lived objects, and each collection of the oldest
+    generation would otherwise also traverse the quarter of a million objects that the
+    imports and the first agent leave alive. Collection only decides when garbage is freed,
+    so no result changes; frozen objects that later become garbage are never freed.
+    """
+    global _FROZEN
+    if not _FROZEN:
+        gc.collect()
+        gc.freeze()
+        _FROZEN = True
+
+
 def run_one(task: RunTask) -> dict:
     r"""Run one task (in a worker) and return its record, or ``{"error": ...}`` if it failed.
 
@@ -88,6 +108,7 @@ def run_one(task: RunTask) -> dict:
     try:
         puzzle = load_level(task.source or task.puzzle, task.family)
         agent = build_agent(task.factory, task.config)
+        _freeze_long_lived_objects()
         t0 = time.perf_counter()
         episode = agent.solve(puzzle, max_attempts=task.max_attempts, seed=task.seed)
         wall = time.perf_counter() - t0
