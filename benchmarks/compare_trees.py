@@ -12,7 +12,9 @@ Workloads (each prints its own seconds):
 * ``mental``: noisy mental rollouts (with the settle rule);
 * ``decisions``: the summed decision time of Causal-PIK, RBF and SSUP episodes;
 * ``causal-pik``: the summed decision time of default Causal-PIK episodes (network effects)
-  on four levels.
+  on four levels;
+* ``episodes``: the summed wall time of default Causal-PIK episodes run as ``pik-bench``'s
+  workers run them (``run_one``), on the 20 original levels, seed 100.
 
     python benchmarks/compare_trees.py OLD_TREE NEW_TREE [--rounds 5]
 """
@@ -95,6 +97,18 @@ total = 0.0
 for level in ("Basic", "Catapult", "Unbox", "Launch_B"):
     ep = CausalPIKAgent().solve(load_puzzle(level), 10, 0)
     total += sum(a.decision_time for a in ep.attempts)
+print(total)
+""",
+    "episodes": """
+import warnings
+warnings.simplefilter("ignore")
+from pik_kernel.bench.registry import agent_factory
+from pik_kernel.bench.runner import RunTask, run_one
+from puzzles.families.vt.library import ORIGINAL_LEVELS
+total = 0.0
+for level in ORIGINAL_LEVELS:
+    task = RunTask("causal-pik", "causal-pik", agent_factory("causal-pik"), {}, level, 100, 10)
+    total += run_one(task)["wall_time"]
 print(total)
 """,
 }
