@@ -27,7 +27,7 @@ cd "$(dirname "$0")/.."
   --config '{"sampling": {"prior_weights": "area", "prior_keep_choice": true}, "policy": {"other_tools": true}, "mental": {"noise": {"collision_direction": 0.1}}}' \
   --out results/vt-ssup-published-area-other-keep-dir01.jsonl
 .venv/bin/pik-bench vt --agent ssup --runs 100 --out results/vt-ssup.jsonl --no-progress
-.venv/bin/pik-bench vt --agent rbf --runs 64 --out results/vt-rbf.jsonl --no-progress
+.venv/bin/pik-bench vt --agent rbf --runs 100 --out results/vt-rbf.jsonl --no-progress
 for agent in causal-pik-paper rbf-paper; do
   .venv/bin/pik-bench vt --agent "$agent" --runs 25 --out "results/vt-$agent.jsonl" --no-progress
 done

@@ -1,0 +1,49 @@
+"""AUCCESS of two results files and their difference paired by (level, seed).
+
+    python benchmarks/paired_difference.py A.jsonl[.gz] B.jsonl[.gz] [--runs 100] [--boot 2000]
+
+Both files are read on the seeds ``0..k-1`` that each has for all 20 original levels
+(``k <= --runs``). Every agent draws its episode from the seed, so the per-run differences
+``A - B`` on the seeds both have cancel the spread that levels and seeds share; their mean
+over levels comes with a bootstrap 95 % CI (runs resampled within levels), as the ablation
+ladder's paired changes do.
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+import numpy as np
+from ablation_ladder import complete_runs, per_level, read_row  # benchmarks/ is the script's folder
+
+from pik_kernel.bench.summary import bootstrap_ci
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("a", type=Path)
+    ap.add_argument("b", type=Path)
+    ap.add_argument("--runs", type=int, default=100, help="seeds 0..runs-1 at most")
+    ap.add_argument("--boot", type=int, default=2000)
+    args = ap.parse_args()
+    rng = np.random.default_rng(0)
+    rows = {path: read_row(path, args.runs)[0] for path in (args.a, args.b)}
+    print("| file | runs per level | AUCCESS | 95 % CI |")
+    print("|---|---|---|---|")
+    for path, scores in rows.items():
+        k = complete_runs(scores, args.runs)
+        mean = float(np.mean([s.mean() for s in per_level(scores, k)]))
+        lo, hi = bootstrap_ci(per_level(scores, k), args.boot, 0.95, rng)
+        print(f"| `{path.name}` | {k} | {mean:.1f} | [{lo:.1f}, {hi:.1f}] |")
+    a, b = rows[args.a], rows[args.b]
+    k = min(complete_runs(a, args.runs), complete_runs(b, args.runs))
+    diff = {key: a[key] - b[key] for key in a if key[1] < k}
+    d = float(np.mean([s.mean() for s in per_level(diff, k)]))
+    lo, hi = bootstrap_ci(per_level(diff, k), args.boot, 0.95, rng)
+    print(f"\n{args.a.name} - {args.b.name}, paired on {k} runs per level: {d:+.1f} "
+          f"[{lo:+.1f}, {hi:+.1f}]")
+
+
+if __name__ == "__main__":
+    main()
