@@ -33,9 +33,17 @@ _SAME_SIZE_INT = {1: torch.uint8, 2: torch.int16, 4: torch.int32, 8: torch.int64
 def _bits(t: Tensor) -> Tensor:
     r"""``t`` reinterpreted as integers of its element size, so that ``==`` compares bytes
     (``0.0`` and ``-0.0`` differ, a NaN equals itself), as the cache keys do."""
-    if t.is_floating_point() or t.is_complex():
+    if t.is_complex():
+        t = torch.view_as_real(t)
+    if t.is_floating_point():
         return t.view(_SAME_SIZE_INT[t.element_size()])
     return t
+
+
+def _same_bytes(whole: Tensor, first: Tensor) -> bool:
+    r"""Whether every slice of ``whole`` has the bytes of ``first`` (its first slice)."""
+    bits = _bits(whole)
+    return torch.equal(bits, _bits(first).expand_as(bits))
 
 
 def _distinct_part(actions: Tensor) -> Tensor:
@@ -52,8 +60,7 @@ def _distinct_part(actions: Tensor) -> Tensor:
         if part.shape[i] < 2:
             continue
         first = part.narrow(i, 0, 1)
-        if part.stride(i) == 0 or (
-                i < actions.dim() - 2 and torch.equal(_bits(part), _bits(first).expand_as(part))):
+        if part.stride(i) == 0 or (i < actions.dim() - 2 and _same_bytes(part, first)):
             part = first
     return part
 
