@@ -763,3 +763,14 @@ def test_frozen_effect_model_through_fit_gpytorch_mll():
     gp.eval()
     posterior = gp.posterior(torch.rand(4, 2, generator=gen, dtype=torch.float64))
     assert torch.isfinite(posterior.mean).all()
+
+
+@pytest.mark.parametrize("dtype", [torch.float64, torch.float32, torch.bfloat16,
+                                   torch.complex128, torch.int64])
+def test_repeated_batch_copies_are_told_apart_by_their_bytes(dtype):
+    from pik_kernel.effects.cache import _distinct_part
+
+    x = torch.zeros(3, 4, 2, dtype=dtype)
+    assert _distinct_part(x).shape == (1, 4, 2)  # three copies of one 4 x 2 tensor
+    x[2, 1, 0] = -0.0 if dtype.is_floating_point or dtype.is_complex else 1
+    assert _distinct_part(x).shape == (3, 4, 2)  # -0.0 is another key than 0.0
