@@ -206,17 +206,14 @@ def test_runner_writes_one_line_per_run(fake, tmp_path):
     assert r["platform"]["numpy"] == np.__version__ and r["platform"]["machine"]
 
 
-def test_runner_freezes_the_objects_alive_before_its_first_episode(fake, tmp_path, monkeypatch):
+def test_runner_freezes_the_objects_alive_before_its_first_episode(fake, tmp_path):
     import gc
 
-    import pik_kernel.bench.runner as runner
-
-    monkeypatch.setattr(runner, "_FROZEN", False)
     gc.unfreeze()
     try:
         run_benchmark(fake, ["Basic"], 2, tmp_path / "r.jsonl", n_jobs=1, progress=False)
         frozen = gc.get_freeze_count()
-        assert frozen > 1000 and runner._FROZEN  # the imports, out of the collector's reach
+        assert frozen > 1000  # the imports, out of the collector's reach
         run_benchmark(fake, ["Gap"], 1, tmp_path / "r.jsonl", n_jobs=1, progress=False)
         assert gc.get_freeze_count() == frozen  # once per process
     finally:

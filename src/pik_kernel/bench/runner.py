@@ -71,23 +71,19 @@ class RunTask:
     family: str = DEFAULT_FAMILY
 
 
-_FROZEN = False
-
-
 def _freeze_long_lived_objects() -> None:
-    r"""Once per process, move every object alive so far (modules, torch, the first agent)
-    out of reach of Python's cyclic collector (``gc.freeze``).
+    r"""Move every object alive so far (modules, torch, the first agent) out of reach of
+    Python's cyclic collector (``gc.freeze``), unless the process has frozen objects already:
+    so once per process.
 
     An episode allocates many short-lived objects, and each collection of the oldest
     generation would otherwise also traverse the quarter of a million objects that the
     imports and the first agent leave alive. Collection only decides when garbage is freed,
     so no result changes; frozen objects that later become garbage are never freed.
     """
-    global _FROZEN
-    if not _FROZEN:
+    if gc.get_freeze_count() == 0:
         gc.collect()
         gc.freeze()
-        _FROZEN = True
 
 
 def run_one(task: RunTask) -> dict:
