@@ -1,5 +1,5 @@
-/* Reads of body states for puzzles.rollout, in C: the recorder's row per clock step and the
- * settle rule's "is everything still?" test.
+/* A rollout's per-step work for puzzles.rollout, in C: the recorder's row per clock step, the
+ * settle rule's "is everything still?" test, and the whole clock-step loop that uses them.
  *
  * A rollout reads every dynamic body's position, angle and velocity at every clock step;
  * through pymunk's cffi wrappers that is five calls and a tuple per body, which cost more than
@@ -46,4 +46,95 @@ int all_still(const body_reader *r, int n, void **bodies, double speed2, double 
             return 0;
     }
     return 1;
+}
+
+typedef void (*space_step_fn)(void *space, double dt);
+typedef unsigned char (*is_sleeping_fn)(void *body); /* Chipmunk's cpBool */
+
+/* The state of puzzles.rollout.simulate's loop, shared with Python between calls of run_loop.
+ * The goal timers stay in Python: Python sets time_in (the running timer's start, -1 for none)
+ * before each call, and the world's goal callbacks set events when a timer may have changed
+ * (they fire inside Chipmunk's step), which hands the rest of that clock step back to Python.
+ * Python's goal callbacks read the clock from sim_time while the loop runs. */
+typedef struct rollout_loop {
+    void *space, *space_step, *is_sleeping;
+    const double *substeps;
+    int n_substeps, n_bodies;
+    void **bodies;
+    double clock_step, max_time, goal_duration, time_in;
+    int stop_when_asleep, settle;
+    double speed2, angular, settle_limit; /* the settle rule's thresholds */
+    volatile int events;
+    double t, sim_time, still_since;      /* the rollout's clock, the world's, a still streak's start */
+    int frozen, still;
+    double *rows, *times;                 /* capacity x n_bodies x 5 and capacity; NULL: no record */
+    int capacity, count;
+} rollout_loop;
+
+enum { LOOP_DONE = 0, LOOP_EVENT = 1, LOOP_FULL = 2 };
+
+static int all_asleep(const rollout_loop *s) {
+    is_sleeping_fn sleeping = (is_sleeping_fn)s->is_sleeping;
+    for (int i = 0; i < s->n_bodies; i++)
+        if (!sleeping(s->bodies[i]))
+            return 0;
+    return 1;
+}
+
+/* Goals' won test as puzzles.goals: max(duration - (time - t_in), 0) == 0 with a timer running. */
+static int won(const rollout_loop *s) {
+    return s->time_in != -1.0 && s->goal_duration - (s->sim_time - s->time_in) <= 0.0;
+}
+
+static void record(rollout_loop *s, const body_reader *r, int frozen) {
+    int width = 5 * s->n_bodies;
+    double *row = s->rows + (long)s->count * width;
+    if (frozen) {
+        for (int k = 0; k < width; k++)
+            row[k] = row[k - width];
+    } else {
+        read_states(r, s->n_bodies, s->bodies, row);
+    }
+    s->times[s->count++] = s->t;
+}
+
+/* The settle rule after a clock step, as puzzles.rollout: a still streak with no goal timer
+ * running freezes the world once it has lasted settle_limit seconds. */
+static void settle_step(rollout_loop *s, const body_reader *r) {
+    if (s->time_in == -1.0 && all_still(r, s->n_bodies, s->bodies, s->speed2, s->angular)) {
+        if (!s->still) {
+            s->still = 1;
+            s->still_since = s->t;
+        }
+        s->frozen = s->t - s->still_since >= s->settle_limit;
+    } else {
+        s->still = 0;
+    }
+}
+
+/* Clock steps until the run ends (LOOP_DONE), a goal callback fired (LOOP_EVENT, after the
+ * step's physics, record and sleep test), or the record is full (LOOP_FULL, before a step). */
+int run_loop(rollout_loop *s, const body_reader *r) {
+    space_step_fn step = (space_step_fn)s->space_step;
+    for (;;) {
+        if (s->rows && s->count == s->capacity)
+            return LOOP_FULL;
+        int frozen = s->frozen;
+        s->events = 0;
+        s->sim_time += s->clock_step;
+        if (!frozen)
+            for (int k = 0; k < s->n_substeps; k++)
+                step(s->space, s->substeps[k]);
+        s->t += s->clock_step;
+        if (s->rows)
+            record(s, r, frozen);
+        if (!s->frozen && s->stop_when_asleep && all_asleep(s))
+            s->frozen = 1;
+        if (s->events)
+            return LOOP_EVENT;
+        if (s->settle && !s->frozen)
+            settle_step(s, r);
+        if (won(s) || s->t >= s->max_time)
+            return LOOP_DONE;
+    }
 }

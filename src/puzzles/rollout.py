@@ -26,6 +26,7 @@ from puzzles.world import Simulation
 
 _compiled = load("_body_states")  # without it, pymunk's calls give the same values
 _PREFERENCE = Preference()
+_LOOP_PREFERENCE = Preference()
 
 
 class Status(str, Enum):
@@ -141,11 +142,21 @@ class _Bodies:
 
 def prefer_compiled_reads(enabled: bool) -> contextlib.AbstractContextManager[None]:
     r"""Within the block, rollouts read body states in C only if ``enabled`` (e.g. to time the
-    two side by side; the rollouts are the same either way)."""
+    two side by side; the rollouts are the same either way). Without the C reads the clock-step
+    loop runs in Python too."""
     return _PREFERENCE.prefer(enabled)
 
 
+def prefer_compiled_loop(enabled: bool) -> contextlib.AbstractContextManager[None]:
+    r"""Within the block, rollouts run their clock-step loop in C (where the world allows it)
+    only if ``enabled``; the body reads stay as :func:`prefer_compiled_reads` says. The
+    rollouts are the same either way."""
+    return _LOOP_PREFERENCE.prefer(enabled)
+
+
 if _compiled is not None:
+    _STEP = chipmunk_function(_compiled, "cpSpaceStep")
+    _IS_SLEEPING = chipmunk_function(_compiled, "cpBodyIsSleeping")
     _READER = _compiled.ffi.new("body_reader *", {
         name: chipmunk_function(_compiled, fn) for name, fn in (
             ("position", "cpBodyGetPosition"), ("velocity", "cpBodyGetVelocity"),
@@ -200,42 +211,49 @@ class Rollout:
 
 
 class _Recorder:
-    """Reads body states every clock step into a growing ``T x n x 5`` array; boxes are
-    derived afterwards with numpy."""
+    """Reads body states every clock step into a growing ``T x n x 5`` array and its ``T``
+    times; boxes are derived afterwards with numpy."""
 
     def __init__(self, sim: Simulation, compiled: bool | None = None):
         self.entities = sim.dynamic_entities()
         self.bodies = _Bodies([e.body._body for e in self.entities], compiled)  # Chipmunk handles
         self.names = [e.name for e in self.entities]
-        self.times: list[float] = []
+        self.count = 0
+        self.times = np.empty(64)
         self.data = np.empty((64, len(self.entities), 5))
 
+    def grow(self) -> None:
+        """Double the room for rows."""
+        self.data = np.concatenate([self.data, np.empty_like(self.data)])
+        self.times = np.concatenate([self.times, np.empty_like(self.times)])
+
     def _next_row(self, t: float) -> np.ndarray:
-        i = len(self.times)
+        i = self.count
         if i == len(self.data):
-            self.data = np.concatenate([self.data, np.empty_like(self.data)])
-        self.times.append(t)
+            self.grow()
+        self.times[i] = t
+        self.count += 1
         return self.data[i]
 
     def record(self, t: float) -> None:
         self.bodies.states(self._next_row(t))
 
     def repeat_last(self, t: float) -> None:
-        previous = self.data[len(self.times) - 1]
+        previous = self.data[self.count - 1]
         self._next_row(t)[:] = previous
 
     def fill(self, rollout: Rollout) -> Rollout:
         n = len(self.names)
-        data = self.data[:len(self.times)].copy()
+        data = self.data[:self.count].copy()
         rollout.names = self.names
-        rollout.times = np.array(self.times)
+        rollout.times = self.times[:self.count].copy()
         rollout.positions = data[:, :, 0:2]
         rollout.angles = data[:, :, 2]
         rollout.velocities = data[:, :, 3:5]
         rollout.boxes = (
             np.stack([_boxes(e, data[:, i]) for i, e in enumerate(self.entities)], axis=1)
             if n
-            else np.zeros((len(self.times), 0, 4))
+            else np.zeros((self.count, 0, 4))
         )
         return rollout
 
@@ -252,6 +270,15 @@ def _boxes(entity, states: np.ndarray) -> np.ndarray:
     )
 
 
+@dataclass
+class _Progress:
+    """Where a run's loop stands between clock steps."""
+
+    t: float = 0.0  # the rollout's clock
+    frozen: bool = False  # asleep, or settled: the bodies never move again
+    still_since: float | None = None  # the start of the current still streak
+
+
 def simulate(
     sim: Simulation,
     max_time: float,
@@ -260,34 +287,110 @@ def simulate(
     stop_when_asleep: bool = True,
     settle: SettleRule | None = None,
 ) -> Rollout:
-    """Run a prepared simulation (tool already placed) to the win or ``max_time``."""
+    """Run a prepared simulation (tool already placed) to the win or ``max_time``.
+
+    The clock-step loop runs in C (``puzzles._body_states``) where that was built and the world
+    allows it (no per-step goal polling, no angular damping); else in Python. The rollouts are
+    the same either way (tested).
+    """
     rec = _Recorder(sim) if record else None
     if rec:
         rec.record(0.0)
-    t = 0.0
-    frozen = False  # asleep, or settled: the bodies never move again
-    bodies = (rec.bodies if rec else _Bodies([e.body._body for e in sim.dynamic_entities()])
-              ) if settle else None
-    still_since = None
+    bodies = rec.bodies if rec else _Bodies([e.body._body for e in sim.dynamic_entities()])
+    progress = _Progress()
+    loop = _compiled_loop if _loop_in_c(sim, bodies) else _python_loop
+    loop(sim, max_time, rec, bodies, progress, stop_when_asleep, settle)
+    out = Rollout(action, SOLVED if sim.won() else UNSOLVED, time=progress.t, placed=sim.placed)
+    return rec.fill(out) if rec else out
+
+
+def _ends(sim: Simulation, p: _Progress, max_time: float, bodies: _Bodies,
+          settle: SettleRule | None) -> bool:
+    """The settle rule after a clock step, then whether the run ends there."""
+    if settle is not None and not p.frozen:
+        if sim.tracker.time_in() == NOT_IN and bodies.still(settle):
+            p.still_since = p.t if p.still_since is None else p.still_since
+            p.frozen = p.t - p.still_since >= settle.duration - 1e-9
+        else:
+            p.still_since = None
+    return sim.won() or p.t >= max_time
+
+
+def _python_loop(sim: Simulation, max_time: float, rec: _Recorder | None, bodies: _Bodies,
+                 p: _Progress, stop_when_asleep: bool, settle: SettleRule | None) -> None:
     while True:
-        if frozen:
+        if p.frozen:
             sim.idle_step()  # only the clock runs
         else:
             sim.step()
-        t += sim.clock_step
+        p.t += sim.clock_step
         if rec:
-            rec.repeat_last(t) if frozen else rec.record(t)
-        frozen = frozen or (stop_when_asleep and sim.all_asleep())
-        if settle is not None and not frozen:
-            if sim.tracker.time_in() == NOT_IN and bodies.still(settle):
-                still_since = t if still_since is None else still_since
-                frozen = t - still_since >= settle.duration - 1e-9
-            else:
-                still_since = None
-        if sim.won() or t >= max_time:
-            break
-    out = Rollout(action, SOLVED if sim.won() else UNSOLVED, time=t, placed=sim.placed)
-    return rec.fill(out) if rec else out
+            rec.repeat_last(p.t) if p.frozen else rec.record(p.t)
+        p.frozen = p.frozen or (stop_when_asleep and sim.all_asleep())
+        if _ends(sim, p, max_time, bodies, settle):
+            return
+
+
+def _loop_in_c(sim: Simulation, bodies: _Bodies) -> bool:
+    r"""Whether :func:`_compiled_loop` can run this world: built, preferred, and a world whose
+    clock step is exactly Chipmunk's substeps (no goal polled per step, no angular damping)."""
+    return (bodies.compiled and _LOOP_PREFERENCE.enabled and hasattr(_compiled.lib, "run_loop")
+            and not sim.tracker.polled
+            and not sim.physics.solver.angular_damping
+            and type(sim).step is Simulation.step and type(sim).idle_step is Simulation.idle_step)
+
+
+_LOOP_DONE, _LOOP_EVENT, _LOOP_FULL = 0, 1, 2
+
+
+def _compiled_loop(sim: Simulation, max_time: float, rec: _Recorder | None, bodies: _Bodies,
+                   p: _Progress, stop_when_asleep: bool, settle: SettleRule | None) -> None:
+    r""":func:`_python_loop` in C. The goal timers stay in Python: a clock step in which a goal
+    callback fired ends in Python (:func:`_ends`, with the timers as the callbacks left them)."""
+    ffi, lib = _compiled.ffi, _compiled.lib
+    s = ffi.new("rollout_loop *")
+    substeps = ffi.new("double[]", list(sim.substeps))
+    s.space, s.space_step, s.is_sleeping = (void_pointer(_compiled, sim.space._space),
+                                            _STEP, _IS_SLEEPING)
+    s.substeps, s.n_substeps = substeps, len(sim.substeps)
+    s.bodies, s.n_bodies = bodies._c_bodies, len(bodies.bodies)
+    s.clock_step, s.max_time, s.goal_duration = sim.clock_step, max_time, sim.tracker.duration
+    s.stop_when_asleep, s.settle = bool(stop_when_asleep), settle is not None
+    if settle is not None:
+        s.speed2, s.angular = settle.speed ** 2, settle.angular_speed
+        s.settle_limit = settle.duration - 1e-9
+    s.sim_time = sim.time
+    sim._loop = s
+    try:
+        while True:
+            _to_c(s, p, sim)
+            buffers = _point_at(s, rec)  # kept alive through the call
+            code = lib.run_loop(s, _READER)
+            del buffers
+            sim.time, p.t, p.frozen = s.sim_time, s.t, bool(s.frozen)
+            p.still_since = s.still_since if s.still else None
+            if rec:
+                rec.count = s.count
+            if code == _LOOP_FULL:
+                rec.grow()
+            elif code == _LOOP_DONE or _ends(sim, p, max_time, bodies, settle):
+                return
+    finally:
+        sim._loop = None
+
+
+def _to_c(s: Any, p: _Progress, sim: Simulation) -> None:
+    s.t, s.frozen, s.time_in = p.t, p.frozen, sim.tracker.time_in()
+    s.still, s.still_since = p.still_since is not None, p.still_since or 0.0
+
+
+def _point_at(s: Any, rec: _Recorder | None) -> tuple:
+    if rec is None:
+        s.rows = s.times = _compiled.ffi.NULL
+        return ()
+    rows, times = (_compiled.ffi.from_buffer("double[]", a) for a in (rec.data, rec.times))
+    s.rows, s.times, s.capacity, s.count = rows, times, len(rec.data), rec.count
+    return rows, times
 
 
 _MOVED = {"Puzzle": "puzzles.puzzle", "Action": "puzzles.actions", "ActionError": "puzzles.actions"}

@@ -18,6 +18,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
+from typing import Any
 
 import pymunk as pm
 from pymunk._chipmunk import lib as _cp
@@ -174,6 +175,9 @@ class Simulation:
     time: float = field(init=False, default=0.0)
     placed: str | None = field(init=False, default=None)
     _handles: tuple | None = field(init=False, default=None, repr=False)
+    # The compiled rollout loop stepping this world, if one is (``puzzles.rollout``): while it
+    # runs it holds the clock (``sim_time``), and the goal callbacks set its ``events``.
+    _loop: Any = field(init=False, default=None, repr=False)
 
     def __post_init__(self) -> None:
         self.physics = resolve_physics(self.spec, self.physics)
@@ -193,7 +197,7 @@ class Simulation:
             self.entities[obj.name] = self._add_object(obj)
         for zone in self.spec.zones:
             self.space.add(_sensor(self._static, zone.vertices, zone.name, COLTYPE_BLOCKED))
-        self.tracker = make_tracker(self.spec.goal, lambda: self.time, self._centre_inside,
+        self.tracker = make_tracker(self.spec.goal, self._clock, self._centre_inside,
                                     self.clock_step, self._ball_gap)
         self._install_handlers()
         self.substeps = self.physics.substeps(w.substep)  # physics steps (s) per clock step
@@ -216,6 +220,15 @@ class Simulation:
             return math.hypot(pa.x - pb.x, pa.y - pb.y) - ra - rb
 
         return gap
+
+    def _clock(self) -> float:
+        """The clock the goal timers read (the compiled rollout loop's while it runs)."""
+        return self.time if self._loop is None else self._loop.sim_time
+
+    def _goal_event(self) -> None:
+        """Tell a running compiled rollout loop that a goal timer may have changed."""
+        if self._loop is not None:
+            self._loop.events = 1
 
     def _centre_inside(self, solid: str, region: str) -> bool:
         return self.entities[region].contains(self.entities[solid].position())
@@ -355,11 +368,13 @@ class Simulation:
         def begin(arb, space, data):
             a, b = arb.shapes
             self.tracker.region_enter(a.name, b.name)
+            self._goal_event()
             return True
 
         def separate(arb, space, data):
             a, b = arb.shapes
             self.tracker.region_leave(a.name, b.name)
+            self._goal_event()
 
         for solid in (COLTYPE_SOLID, COLTYPE_PLACED):
             h = self.space.add_collision_handler(solid, COLTYPE_SENSOR)
@@ -375,11 +390,13 @@ class Simulation:
         def touch_begin(arb, space, data):
             a, b = arb.shapes
             self.tracker.contact_begin(a.name, b.name)
+            self._goal_event()
             return previous_begin(arb, space, data) if previous_begin else True
 
         def touch_end(arb, space, data):
             a, b = arb.shapes
             self.tracker.contact_end(a.name, b.name)
+            self._goal_event()
 
         for solid in (COLTYPE_SOLID, COLTYPE_PLACED):
             h = self.space.add_collision_handler(solid, COLTYPE_SOLID)
