@@ -93,3 +93,11 @@ def test_polled_goals_keep_the_python_loop():
     puzzle = get_family("phyre").load_puzzle("00000:000")
     _, _, calls = _both_loops(lambda: puzzle.run(None))
     assert calls == 0
+
+
+def test_a_run_without_a_time_limit_is_refused():
+    from puzzles.rollout import simulate
+
+    puzzle = load_puzzle("Basic")
+    with pytest.raises(ValueError, match="max_time must be a finite"):
+        simulate(puzzle.new_simulation(), float("inf"))

@@ -292,7 +292,12 @@ def simulate(
     The clock-step loop runs in C (``puzzles._body_states``) where that was built and the world
     allows it (no per-step goal polling, no angular damping); else in Python. The rollouts are
     the same either way (tested).
+
+    Raises:
+        ValueError: ``max_time`` is not a finite number (the run would never end).
     """
+    if not math.isfinite(max_time):
+        raise ValueError(f"simulate: max_time must be a finite number of seconds, got {max_time!r}")
     rec = _Recorder(sim) if record else None
     if rec:
         rec.record(0.0)
