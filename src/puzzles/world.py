@@ -431,12 +431,9 @@ class Simulation:
         probe = pm.Poly(pm.Body(1, 1), [tuple(v) for v in vertices])
         probe.collision_type = COLTYPE_CHECKER
         probe.sensor = True
-        if step:
-            self.space.step(rule.check_step)
-        hits = self.space.shape_query(probe)
-        if not rule.sensors_block:
-            hits = [h for h in hits if not h.shape.sensor]
-        return len(hits) > 0
+        if step:  # Chipmunk's step, as in step(): pymunk's wrapper adds only bookkeeping
+            _cp.cpSpaceStep(self.space._space, rule.check_step)
+        return _ShapeHits(self.space, [probe], not rule.sensors_block)()
 
     def probe(self, parts: Sequence[Sequence[Sequence[float]]]) -> ToolProbe:
         """A reusable overlap check of a tool's parts (relative to its placement point)."""
