@@ -42,6 +42,7 @@ from gpytorch.mlls import ExactMarginalLogLikelihood
 from linear_operator.utils.warnings import NumericalWarning
 from torch import Tensor
 
+from pik_kernel.analytic_mll import analytic_mll_closure
 from pik_kernel.dense_mll import dense_mll_closure
 
 __all__ = ["NUMERICAL_ERRORS", "fit_model", "quiet", "robust_retry"]
@@ -89,7 +90,8 @@ def robust_retry(robust: bool, jitter: float) -> Iterator[None]:
 
 def fit_model(make_model: MakeModel, train_X: Tensor, train_Y: Tensor, *, robust: bool,
               jitter: float, min_noise: float,
-              warm_state: Mapping[str, Tensor] | None = None, fit: bool = True) -> Model:
+              warm_state: Mapping[str, Tensor] | None = None, fit: bool = True,
+              closed_form: bool = False) -> Model:
     r"""Build a GP with ``make_model`` and fit its hyperparameters (``fit_gpytorch_mll``).
 
     Args:
@@ -105,6 +107,9 @@ def fit_model(make_model: MakeModel, train_X: Tensor, train_Y: Tensor, *, robust
         fit: ``False`` keeps ``warm_state``'s hyperparameters as they are: the model is only
             conditioned on the data (put in eval mode). Needs ``warm_state``; ignored when
             ``robust``, which always fits.
+        closed_form: Take the loss and its gradient from
+            :func:`~pik_kernel.analytic_mll.analytic_mll_closure` where the model qualifies
+            (the same values to rounding), else from autograd.
 
     Returns:
         The fitted model (in the mode ``fit_gpytorch_mll`` leaves it: eval).
@@ -121,7 +126,8 @@ def fit_model(make_model: MakeModel, train_X: Tensor, train_Y: Tensor, *, robust
             model.load_state_dict(warm_state, strict=False)
         if fit or robust or not warm_state:
             mll = ExactMarginalLogLikelihood(model.likelihood, model).train()
-            fit_gpytorch_mll(mll, closure=dense_mll_closure(mll))
+            closure = analytic_mll_closure(mll) if closed_form else None
+            fit_gpytorch_mll(mll, closure=closure or dense_mll_closure(mll))
         else:
             model.eval()
     return model

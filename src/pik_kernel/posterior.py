@@ -261,7 +261,8 @@ def fit_observations(puzzle: Puzzle, observations: Sequence[Observation], kernel
                 model = fit_model(lambda X, Y, likelihood: agent.make_model(X, Y, effects,
                                                                             likelihood, space),
                                   train_X, train_Y, robust=robust, jitter=c.gp.jitter,
-                                  min_noise=c.gp.robust_min_noise)
+                                  min_noise=c.gp.robust_min_noise,
+                                  closed_form=c.gp.gradients == "closed-form")
                 model.eval()
                 return model, space
             except NUMERICAL_ERRORS as err:

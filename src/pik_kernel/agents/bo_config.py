@@ -149,6 +149,11 @@ class GPConfig:
             simulation; ``"attempt"``, in the first round of each attempt only, the later
             rounds conditioning the GP on their new estimates with those hyperparameters held
             fixed (20 rounds before a first attempt then cost one fit, not 20).
+        gradients: how a fit gets the marginal likelihood's gradient: ``"autograd"`` (torch's
+            autograd on the dense loss, bitwise BoTorch's values) or ``"closed-form"``
+            (:mod:`pik_kernel.analytic_mll`, for the Causal-PIK GP; the same values to
+            rounding, about a third of the time per evaluation, so the L-BFGS-B steps can
+            differ in the last digits). Models it does not cover use autograd.
     """
 
     kernel_variant: Literal["psd", "paper"] = "psd"
@@ -156,6 +161,7 @@ class GPConfig:
     robust_min_noise: float = 1e-2
     torch_threads: int | None = 1
     refit: Literal["round", "attempt"] = "round"
+    gradients: Literal["autograd", "closed-form"] = "autograd"
 
     def __post_init__(self) -> None:
         check_choice("GPConfig.kernel_variant", self.kernel_variant, ("psd", "paper"))
@@ -163,6 +169,7 @@ class GPConfig:
         check_real("GPConfig.robust_min_noise", self.robust_min_noise, strict=True)
         check_int("GPConfig.torch_threads", self.torch_threads, allow_none=True)
         check_choice("GPConfig.refit", self.refit, ("round", "attempt"))
+        check_choice("GPConfig.gradients", self.gradients, ("autograd", "closed-form"))
 
 
 @dataclass(frozen=True)

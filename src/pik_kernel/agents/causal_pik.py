@@ -147,7 +147,8 @@ class BOAgent(BaseAgent):
         model = fit_model(lambda X, Y, likelihood: self.make_model(X, Y, state.effects,
                                                                    likelihood, state.space),
                           state.train_X, state.train_Y, robust=robust, jitter=gp.jitter,
-                          min_noise=gp.robust_min_noise, warm_state=state.hyper, fit=fit)
+                          min_noise=gp.robust_min_noise, warm_state=state.hyper, fit=fit,
+                          closed_form=gp.gradients == "closed-form")
         if not robust and fit:
             state.hyper = {k: v.detach().clone() for k, v in model.named_parameters()}
             state.fitted_for = attempt
