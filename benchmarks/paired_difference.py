@@ -1,12 +1,13 @@
 """AUCCESS of two results files and their difference paired by (level, seed).
 
-    python benchmarks/paired_difference.py A.jsonl[.gz] B.jsonl[.gz] [--runs 100] [--boot 2000]
+    python benchmarks/paired_difference.py A.jsonl[.gz] B.jsonl[.gz] [--runs 100] [--first-seed 0]
+                                           [--boot 2000]
 
-Both files are read on the seeds ``0..k-1`` that each has for all 20 original levels
-(``k <= --runs``). Every agent draws its episode from the seed, so the per-run differences
-``A - B`` on the seeds both have cancel the spread that levels and seeds share; their mean
-over levels comes with a bootstrap 95 % CI (runs resampled within levels), as the ablation
-ladder's paired changes do.
+Both files are read on the seeds ``F..F+k-1`` (``F = --first-seed``) that each has for all 20
+original levels (``k <= --runs``). Every agent draws its episode from the seed, so the
+per-run differences ``A - B`` on the seeds both have cancel the spread that levels and seeds
+share; their mean over levels comes with a bootstrap 95 % CI (runs resampled within levels),
+as the ablation ladder's paired changes do.
 """
 
 from __future__ import annotations
@@ -20,15 +21,22 @@ from ablation_ladder import complete_runs, per_level, read_row  # benchmarks/ is
 from pik_kernel.bench.summary import bootstrap_ci
 
 
+def _from_seed(scores: dict[tuple[str, int], float], first: int) -> dict[tuple[str, int], float]:
+    r"""The scores of seeds ``first, first + 1, ...`` as runs ``0, 1, ...``."""
+    return {(level, seed - first): v for (level, seed), v in scores.items() if seed >= first}
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("a", type=Path)
     ap.add_argument("b", type=Path)
-    ap.add_argument("--runs", type=int, default=100, help="seeds 0..runs-1 at most")
+    ap.add_argument("--runs", type=int, default=100, help="seeds F..F+runs-1 at most")
+    ap.add_argument("--first-seed", type=int, default=0, help="F, the first seed read")
     ap.add_argument("--boot", type=int, default=2000)
     args = ap.parse_args()
     rng = np.random.default_rng(0)
-    rows = {path: read_row(path, args.runs)[0] for path in (args.a, args.b)}
+    rows = {path: _from_seed(read_row(path, args.first_seed + args.runs)[0], args.first_seed)
+            for path in (args.a, args.b)}
     print("| file | runs per level | AUCCESS | 95 % CI |")
     print("|---|---|---|---|")
     for path, scores in rows.items():

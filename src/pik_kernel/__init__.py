@@ -18,6 +18,7 @@ _EXPORTS = {
     "FunctionEffects": "pik_kernel.effects.protocol",
     "LookupEffects": "pik_kernel.effects.protocol",
     "PhysicsInformedKernel": "pik_kernel.kernels",
+    "analytic_mll_closure": "pik_kernel.analytic_mll",
     "dense_mll_closure": "pik_kernel.dense_mll",
     "nearest_psd": "pik_kernel.kernels",
 }
