@@ -152,8 +152,8 @@ class GPConfig:
         gradients: how a fit gets the marginal likelihood's gradient: ``"autograd"`` (torch's
             autograd on the dense loss, bitwise BoTorch's values) or ``"closed-form"``
             (:mod:`pik_kernel.analytic_mll`, for the Causal-PIK GP; the same values to
-            rounding, about a third of the time per evaluation, so the L-BFGS-B steps can
-            differ in the last digits). Models it does not cover use autograd.
+            rounding, in less time, so the L-BFGS-B steps can differ in the last digits).
+            Models it does not cover use autograd.
     """
 
     kernel_variant: Literal["psd", "paper"] = "psd"
