@@ -16,30 +16,13 @@ from gpytorch.mlls import ExactMarginalLogLikelihood
 from gpytorch.priors import GammaPrior
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from test_dense_mll import EFFECTS, _data  # the same effects and data as the dense closure's
 
-from pik_kernel import FunctionEffects, PhysicsInformedKernel
+from pik_kernel import PhysicsInformedKernel
 from pik_kernel.agents.bo_config import GPConfig
 from pik_kernel.analytic_mll import analytic_mll_closure
 from pik_kernel.dense_mll import dense_mll_closure
 from pik_kernel.gp import robust_retry
-
-
-def _effects(x: torch.Tensor) -> torch.Tensor:
-    """``n x 3 -> n x 2 x 2``; object 2 is at rest when ``x_0 <= 0.5``."""
-    o1 = torch.stack([x[..., 0] - x[..., 1], x[..., 2]], dim=-1)
-    gate = (x[..., :1] > 0.5).to(x.dtype)
-    o2 = torch.stack([torch.sin(3 * x.sum(-1)), x[..., 1]], dim=-1) * gate
-    return torch.stack([o1, o2], dim=-2)
-
-
-EFFECTS = FunctionEffects(_effects, num_objects=2, effect_dim=2)
-
-
-def _data(seed: int, n: int) -> tuple[torch.Tensor, torch.Tensor]:
-    g = torch.Generator().manual_seed(seed)
-    X = torch.rand(n, 3, generator=g, dtype=torch.float64)
-    Y = torch.sin(6 * X[:, :1]) + 0.1 * torch.randn(n, 1, generator=g, dtype=torch.float64)
-    return X, Y
 
 
 def _model(X, Y, variant="psd", likelihood=None):
