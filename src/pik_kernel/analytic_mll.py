@@ -28,12 +28,10 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 
-import gpytorch
 import torch
 from botorch.optim.utils import get_parameters
 from gpytorch.constraints import Interval
 from gpytorch.kernels import ScaleKernel
-from gpytorch.likelihoods import GaussianLikelihood
 from gpytorch.means import ConstantMean
 from gpytorch.mlls import ExactMarginalLogLikelihood
 from gpytorch.priors import LogNormalPrior
@@ -41,6 +39,7 @@ from linear_operator.utils.cholesky import psd_safe_cholesky
 from torch import Tensor
 from torch.nn.functional import softplus
 
+from pik_kernel.dense_mll import _qualifies as dense_qualifies
 from pik_kernel.kernels import PhysicsInformedKernel
 
 __all__ = ["AnalyticMLLClosure", "analytic_mll_closure"]
@@ -108,15 +107,10 @@ class AnalyticMLLClosure:
         r"""The base Gram matrix ``K_b`` (``n x n``) and ``dK_b / d ell``."""
         with torch.no_grad():
             cos, gap = self.kernel._gram_parts(self.X, self.X)  # D x n x n
-        cos = cos.clamp(-1.0, 1.0)
-        if self.kernel.variant == "psd":
-            decay = torch.exp(-gap / ell)
-            sim = (1.0 + cos).div(2.0) * decay
-            dsim = sim * gap / (ell * ell)
-        else:
-            ratio = 1.0 + gap / ell
-            sim = cos.clamp_min(0.0) / ratio
-            dsim = sim * gap / (ell * ell * ratio)
+        sim = self.kernel._similarity(cos, gap, ell)
+        dsim = sim * gap / (ell * ell)  # psd: d exp(-gap / ell) / d ell = exp(.) gap / ell^2
+        if self.kernel.variant != "psd":  # paper: d (1 + gap / ell)^-1 / d ell
+            dsim = dsim / (1.0 + gap / ell)
         m, dm = sim.mean(dim=-3), dsim.mean(dim=-3)
         grow = torch.exp(m - 1.0)
         return m * grow, grow * (1.0 + m) * dm
@@ -156,13 +150,9 @@ class AnalyticMLLClosure:
 
 
 def _qualifies(mll: ExactMarginalLogLikelihood) -> bool:
+    if not dense_qualifies(mll):  # an exact single-output GP of the simple kind
+        return False
     model = mll.model
-    if type(mll) is not ExactMarginalLogLikelihood or type(model.likelihood) is not \
-            GaussianLikelihood or mll.likelihood is not model.likelihood:
-        return False
-    if getattr(model, "input_transform", None) is not None or len(model.train_inputs) != 1 \
-            or model.train_targets.dim() != 1 or any(True for _ in model.added_loss_terms()):
-        return False
     covar = model.covar_module
     if type(model.mean_module) is not ConstantMean or type(covar) is not ScaleKernel \
             or type(covar.base_kernel) is not PhysicsInformedKernel \
@@ -185,8 +175,7 @@ def _qualifies(mll: ExactMarginalLogLikelihood) -> bool:
     trainable = list(get_parameters(mll, requires_grad=True).values())
     ours = [noise_covar.raw_noise, model.mean_module.raw_constant, covar.raw_outputscale,
             covar.base_kernel.raw_magnitude_scale]
-    return len(trainable) == len(ours) and all(a is b for a, b in zip(trainable, ours)) and \
-        gpytorch.settings.observation_nan_policy.value() == "ignore"
+    return len(trainable) == len(ours) and all(a is b for a, b in zip(trainable, ours))
 
 
 def analytic_mll_closure(mll: ExactMarginalLogLikelihood) -> AnalyticMLLClosure | None:
