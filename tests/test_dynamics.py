@@ -252,3 +252,20 @@ def test_network_effects_follow_a_cast_of_the_gp_they_sit_in(basic, small_weight
     CachedEffects(model).double()  # what SingleTaskGP(...).to(float64) does to its kernel
     assert next(net.parameters()).dtype == torch.float64
     torch.testing.assert_close(model(X), before, atol=1e-5, rtol=1e-4)
+
+
+def test_cached_network_stays_in_eval_mode_and_follows_every_cast(basic, small_weights):
+    from pik_kernel.effects import CachedEffects
+
+    net, _ = load_network(small_weights)
+    cache = CachedEffects(NetworkEffects(basic, network=net))
+    inner = next(m for m in net.modules() if m is not net)
+    inner.train()  # a submodule set to training behind the cache's back
+    cache.train()
+    assert not any(m.training for m in net.modules())
+    cache.double()
+    weights = [p for p in net.parameters()]
+    cache.double()  # already float64: nothing to do, the same tensors stay
+    assert all(p is q for p, q in zip(net.parameters(), weights, strict=True))
+    cache.float()
+    assert all(p.dtype == torch.float32 for p in net.parameters())

@@ -118,6 +118,32 @@ def test_rollout_arrays():
     assert (r.boxes[..., 2] >= r.positions[..., 0]).all()
 
 
+def test_boxes_are_derived_when_first_read_and_survive_pickling():
+    import pickle
+
+    from puzzles.rollout import Rollout
+
+    puzzle = load_puzzle("Chaining")
+    end = puzzle.new_simulation()
+    end.place(puzzle.action_space.placement(puzzle.check_action(("obj2", 50, 450))))
+    deferred = puzzle.run(("obj2", 50, 450))
+    assert "boxes" not in vars(deferred)  # not derived until read
+    copy = pickle.loads(pickle.dumps(deferred))  # pickling derives them (no pymunk inside)
+    read = puzzle.run(("obj2", 50, 450)).boxes
+    np.testing.assert_array_equal(copy.boxes, read)
+    np.testing.assert_array_equal(deferred.boxes, read)
+    assert "_box_source" not in vars(deferred)
+    # The box of the first row is each object's pymunk bounding box as placed.
+    for e in end.dynamic_entities():
+        bbs = [s.cache_bb() for s in e.shapes]
+        expected = (min(b.left for b in bbs), min(b.bottom for b in bbs),
+                    max(b.right for b in bbs), max(b.top for b in bbs))
+        np.testing.assert_allclose(read[0, deferred.index(e.name)], expected, atol=1e-6)
+    assert Rollout(None, "unsolved").boxes.shape == (0, 0, 4)
+    with pytest.raises(AttributeError, match="no attribute 'nothing'"):
+        deferred.nothing  # noqa: B018
+
+
 def test_baseline_cached_and_not_an_attempt():
     puzzle = load_puzzle("Basic")
     assert puzzle.baseline is puzzle.baseline

@@ -66,6 +66,30 @@ def test_snapped_actions_are_legal_vertical_moves(bridge, raw, max_shift):
     assert bridge.legal_mask(kept).all() if kept else True
 
 
+def _first_legal_offsets_checking_all(puzzle, actions, max_shift, step):
+    """The nearest-first search done the plain way: every offset of every action checked."""
+    offs = np.stack([k := np.arange(1, int(max_shift // step) + 1) * step, -k], 1).ravel()
+    ok = puzzle.legal_mask([Action(a.tool, a.x, a.y + d) for a in actions for d in offs])
+    ok = ok.reshape(len(actions), len(offs))
+    return [offs[row.argmax()] if row.any() else None for row in ok]
+
+
+@settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.too_slow,
+                                                                 HealthCheck.function_scoped_fixture])
+@given(st.lists(st.tuples(st.sampled_from(["obj1", "obj2", "obj3"]),
+                          st.floats(1, 599), st.floats(1, 599)), min_size=1, max_size=12),
+       st.sampled_from([8.0, 20.0, 60.0]))
+def test_snapping_finds_the_offset_that_checking_every_offset_finds(bridge, raw, max_shift):
+    # The search checks offsets one at a time for the actions still without a legal one;
+    # with refine=0 and margin=0 the result is the first legal offset itself.
+    actions = [a for a in (Action(t, x, y) for t, x, y in raw)
+               if not bridge.legal_mask([a])[0]]
+    out = snap_vertical(bridge, actions, max_shift=max_shift, step=4.0, margin=0.0, refine=0)
+    expected = _first_legal_offsets_checking_all(bridge, actions, max_shift, 4.0)
+    assert [None if b is None else b.y - a.y for a, b in zip(actions, out, strict=True)] == [
+        None if d is None else pytest.approx(d, abs=1e-9) for d in expected]
+
+
 def test_snapped_candidates_add_surface_placements(bridge):
     space = TensorActionSpace(bridge)
     dropped, _ = space.sobol_candidates(300, seed=1)

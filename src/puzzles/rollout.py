@@ -177,7 +177,9 @@ class Rollout:
         positions: ``T x n x 2`` body positions (centroids for polygons, centres for balls).
         angles: ``T x n`` body angles (radians).
         velocities: ``T x n x 2`` linear velocities (px/s).
-        boxes: ``T x n x 4`` axis-aligned boxes ``(xmin, ymin, xmax, ymax)``.
+        boxes: ``T x n x 4`` axis-aligned boxes ``(xmin, ymin, xmax, ymax)``. A recorded
+            rollout derives them from its trajectory on first access: most scores never read
+            them, and deriving them cost about a twentieth of a noisy rollout.
     """
 
     action: Any
@@ -208,6 +210,25 @@ class Rollout:
     def track(self, name: str) -> np.ndarray:
         """``T x 2`` positions of one object."""
         return self.positions[:, self.index(name)]
+
+    def _boxes_later(self, entities: list, states: np.ndarray) -> None:
+        """Derive :attr:`boxes` from ``T x n x 5`` ``states`` of ``entities`` when first read."""
+        del self.boxes
+        self._box_source = (entities, states)
+
+    def __getattr__(self, name: str) -> Any:
+        # Reached only when normal lookup fails: for boxes, once, if they were deferred.
+        source = self.__dict__.pop("_box_source", None) if name == "boxes" else None
+        if source is None:
+            raise AttributeError(f"{type(self).__name__!r} object has no attribute {name!r}")
+        entities, states = source
+        self.boxes = (np.stack([_boxes(e, states[:, i]) for i, e in enumerate(entities)], axis=1)
+                      if entities else np.zeros((len(states), 0, 4)))
+        return self.boxes
+
+    def __getstate__(self) -> dict:
+        self.boxes  # noqa: B018 - deferred boxes are derived: their source holds pymunk shapes
+        return self.__dict__
 
 
 class _Recorder:
@@ -243,18 +264,13 @@ class _Recorder:
         self._next_row(t)[:] = previous
 
     def fill(self, rollout: Rollout) -> Rollout:
-        n = len(self.names)
         data = self.data[:self.count].copy()
         rollout.names = self.names
         rollout.times = self.times[:self.count].copy()
         rollout.positions = data[:, :, 0:2]
         rollout.angles = data[:, :, 2]
         rollout.velocities = data[:, :, 3:5]
-        rollout.boxes = (
-            np.stack([_boxes(e, data[:, i]) for i, e in enumerate(self.entities)], axis=1)
-            if n
-            else np.zeros((self.count, 0, 4))
-        )
+        rollout._boxes_later(self.entities, data)
         return rollout
 
 

@@ -8,9 +8,10 @@ support under a bridge, a block on a see-saw). The reference SSUP runs place too
 about 1 % of uniformly random legal placements (``ssup_full.csv`` of virtual-tools-backbone).
 
 The search is vectorised over actions with :meth:`~puzzles.puzzle.Puzzle.legal_mask`: offsets
-``±step, ±2 step, ...`` up to ``max_shift`` are checked in one batch, nearest first (up before
-down at equal distance); the first legal offset is refined by bisection against the illegal
-point before it, and the result is kept ``margin`` px clear of the surface.
+``±step, ±2 step, ...`` up to ``max_shift`` are checked nearest first (up before down at equal
+distance), one batch per offset of the actions still without a legal one; the first legal
+offset is refined by bisection against the illegal point before it, and the result is kept
+``margin`` px clear of the surface.
 """
 
 from __future__ import annotations
@@ -32,6 +33,23 @@ def _offsets(max_shift: float, step: float) -> np.ndarray:
     """``±step, ±2 step, ...`` up to ``max_shift``, nearest first, up before down."""
     k = np.arange(1, int(max_shift // step) + 1) * step
     return np.stack([k, -k], axis=1).ravel()
+
+
+def _first_legal(puzzle: Puzzle, acts: list[Action], offs: np.ndarray) -> np.ndarray:
+    """Index into ``offs`` of each action's first legal vertical offset (-1: none).
+
+    Offsets are tried in order, each only for the actions still without one: most illegal
+    draws find a surface within a few steps, and checking every offset of every draw cost
+    several times the search itself."""
+    first = np.full(len(acts), -1)
+    todo = np.arange(len(acts))
+    for k, d in enumerate(offs):
+        ok = puzzle.legal_mask([Action(acts[i].tool, acts[i].x, acts[i].y + d) for i in todo])
+        first[todo[ok]] = k
+        todo = todo[~ok]
+        if not todo.size:
+            break
+    return first
 
 
 def snap_vertical(puzzle: Puzzle, actions: Sequence[Any], max_shift: float = 60.0,
@@ -69,10 +87,8 @@ def snap_vertical(puzzle: Puzzle, actions: Sequence[Any], max_shift: float = 60.
     if not bad.size or not max_shift:
         return out
     offs = _offsets(max_shift, step)
-    trial = [Action(acts[i].tool, acts[i].x, acts[i].y + d) for i in bad for d in offs]
-    ok = puzzle.legal_mask(trial).reshape(len(bad), len(offs))
-    found = ok.any(axis=1)
-    first = ok.argmax(axis=1)
+    first = _first_legal(puzzle, [acts[i] for i in bad], offs)
+    found = first >= 0
     rows = bad[found]
     legal_d = offs[first[found]]
     # Bisect between the legal offset and the illegal one a step nearer the start.

@@ -158,14 +158,16 @@ class CachedEffects(nn.Module):
     def train(self, mode: bool = True) -> CachedEffects:
         r"""Set the training flag of this wrapper; a wrapped module always stays in eval mode."""
         super().train(mode)
-        if isinstance(self.model, nn.Module):
+        # A GP sets its modes several times per fit; setting every module of a network that
+        # is already all in eval mode would change nothing and cost more than checking.
+        if isinstance(self.model, nn.Module) and any(m.training for m in self.model.modules()):
             self.model.eval()
         return self
 
     def _apply(self, fn: Any, recurse: bool = True) -> CachedEffects:
         r"""Casts and moves of the cache (``.to``, ``.double()``) reach the wrapped module."""
         super()._apply(fn, recurse)
-        if recurse and isinstance(self.model, nn.Module):
+        if recurse and isinstance(self.model, nn.Module) and not _keeps_tensors(fn, self.model):
             self.model._apply(fn)
         return self
 
@@ -270,3 +272,12 @@ class CachedEffects(nn.Module):
     def extra_repr(self) -> str:
         return (f"model={type(self.model).__name__}, size={len(self._cache)}, "
                 f"max_size={self.max_size}")
+
+
+def _keeps_tensors(fn: Any, module: nn.Module) -> bool:
+    r"""Whether ``fn`` returns every parameter and buffer of ``module`` itself, as a cast to
+    the dtype and device they already have does: applying it would then change nothing. A GP
+    casts its modules to its data's dtype each time it is built, and walking a whole network
+    to do nothing cost more than the check."""
+    tensors = list(module.parameters()) + list(module.buffers())
+    return all(t.grad is None and fn(t) is t for t in tensors)
