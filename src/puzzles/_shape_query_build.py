@@ -14,6 +14,8 @@ ffibuilder = FFI()
 ffibuilder.cdef("""
 int shape_query_hits(void *space_shape_query, void *shape_get_sensor, void *space, void *shape,
                      int solids_only);
+int shape_query_solids(void *space_shape_query, void *shape_get_sensor, void *space, void *shape,
+                       void **out, int max);
 """)
 ffibuilder.set_source(
     "puzzles._shape_query",

@@ -317,6 +317,7 @@ def _moving_noise(spec: PuzzleSpec, objs: dict[str, SceneObject], contacts: Scen
         return
     sim = _fresh_simulation(_with_objects(spec, objs, "noisy scene"), physics)
     sim.space.gravity = (0.0, 0.0)
+    space = sim.space._space
     bodies = {n: sim.entities[n].body for n in contacts.dynamic}
     inertia = {n: (b.mass, b.moment) for n, b in bodies.items()}
     for b in bodies.values():
@@ -334,8 +335,10 @@ def _moving_noise(spec: PuzzleSpec, objs: dict[str, SceneObject], contacts: Scen
             body.position = (p0.x + float(dx), p0.y + float(dy))
             body.angle = a0
             body.velocity, body.angular_velocity = (0.0, 0.0), 0.0
+            # Chipmunk's step: pymunk's wrapper only adds the bookkeeping of callbacks that add
+            # or remove shapes, which this world has none of.
             for _ in range(RESOLVE_STEPS):
-                sim.space.step(RESOLVE_DT)
+                lib.cpSpaceStep(space, RESOLVE_DT)
             if sim.touching(name) & solids == want:
                 accepted = True
                 break

@@ -18,9 +18,11 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
+from functools import cached_property
 from typing import Any
 
 import pymunk as pm
+from pymunk._chipmunk import ffi as _cp_ffi
 from pymunk._chipmunk import lib as _cp
 
 from puzzles import geometry
@@ -545,6 +547,10 @@ class Simulation:
     def all_asleep(self) -> bool:
         return all(_cp.cpBodyIsSleeping(b) for b in self._chipmunk_bodies())
 
+    @cached_property
+    def _solid_hits(self) -> _SolidHits:
+        return _SolidHits(self.space)
+
     def touching(self, name: str) -> frozenset[str]:
         """Names of the objects whose solid shapes overlap or touch those of ``name``.
 
@@ -553,12 +559,47 @@ class Simulation:
         one line (e.g. two blocks 30 px apart whose top edges are level).
         """
         found = set()
+        if _compiled_query is not None:
+            for shape in self.entities[name].shapes:
+                found.update(o.name for o in self._solid_hits(shape)
+                             if o is not None and o.name != name)
+            return frozenset(found)
         for shape in self.entities[name].shapes:
             for info in self.space.shape_query(shape):
                 other = info.shape
                 if other is not None and not other.sensor and other.name != name:
                     found.add(other.name)
         return frozenset(found)
+
+
+class _SolidHits:
+    r"""The solid (non-sensor) shapes of a space that a query shape touches: Chipmunk's shape
+    query, listed in C (``puzzles._shape_query``) instead of through pymunk's
+    :meth:`~pymunk.Space.shape_query`, which builds a Python contact set per hit."""
+
+    def __init__(self, space: pm.Space):
+        self.space = space
+        self._space = void_pointer(_compiled_query, space._space)
+        self._out = _compiled_query.ffi.new("void *[]", 64)
+        # Shapes by Chipmunk address. The map holds the shapes, so while an address is in it no
+        # other shape can be given that address.
+        self._by_address: dict[int, pm.Shape] = {}
+
+    def _shape(self, pointer: Any) -> pm.Shape | None:
+        address = int(_compiled_query.ffi.cast("uintptr_t", pointer))
+        if address not in self._by_address:  # added since the map was made: map them again
+            self._by_address.update((int(_cp_ffi.cast("uintptr_t", s._shape)), s)
+                                    for s in self.space.shapes)
+        return self._by_address.get(address)
+
+    def __call__(self, shape: pm.Shape) -> list[pm.Shape | None]:
+        query = _compiled_query.lib.shape_query_solids
+        args = (_QUERY_FN, _SENSOR_FN, self._space, void_pointer(_compiled_query, shape._shape))
+        n = query(*args, self._out, len(self._out))
+        if n > len(self._out):
+            self._out = _compiled_query.ffi.new("void *[]", n)
+            n = query(*args, self._out, n)
+        return [self._shape(self._out[i]) for i in range(n)]
 
 
 class _ShapeHits:
@@ -583,7 +624,10 @@ class _ShapeHits:
     def __call__(self) -> bool:
         if self.compiled:
             hits = _compiled_query.lib.shape_query_hits
-            return any(hits(*args) for args in self._args)
+            for args in self._args:  # a loop, not any(): most tools have one part
+                if hits(*args):
+                    return True
+            return False
         if self.solids_only:
             return any(not h.shape.sensor for s in self.shapes for h in self.space.shape_query(s))
         return any(self.space.shape_query(s) for s in self.shapes)
@@ -620,7 +664,9 @@ class ToolProbe:
     def overlaps(self, x: float, y: float) -> bool:
         r"""Whether the tool placed at ``(x, y)`` overlaps any shape (sensors included unless
         the placement rule says they do not block)."""
-        self.body.position = (x, y)
+        # What pymunk's position setter calls, without its Python layers: the legality screen
+        # asks this hundreds of thousands of times per benchmark.
+        _cp.cpBodySetPosition(self.body._body, (x, y))
         return self._hits()
 
 
@@ -641,6 +687,6 @@ class DiscProbe:
     def overlaps(self, x: float, y: float, radius: float) -> bool:
         r"""Whether a disc of ``radius`` centred on ``(x, y)`` overlaps any shape (sensors
         included unless the placement rule says they do not block)."""
-        self.body.position = (x, y)
+        _cp.cpBodySetPosition(self.body._body, (x, y))  # as in ToolProbe.overlaps
         self.shape.unsafe_set_radius(max(radius - self.overlap, 1e-9))
         return self._hits()
