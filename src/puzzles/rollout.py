@@ -178,8 +178,8 @@ class Rollout:
         angles: ``T x n`` body angles (radians).
         velocities: ``T x n x 2`` linear velocities (px/s).
         boxes: ``T x n x 4`` axis-aligned boxes ``(xmin, ymin, xmax, ymax)``. A recorded
-            rollout derives them from its trajectory on first access: most scores never read
-            them, and deriving them cost about a twentieth of a noisy rollout.
+            rollout derives them from its trajectory when they are first read, since most
+            scores never read them.
     """
 
     action: Any

@@ -38,9 +38,8 @@ def _offsets(max_shift: float, step: float) -> np.ndarray:
 def _first_legal(puzzle: Puzzle, acts: list[Action], offs: np.ndarray) -> np.ndarray:
     """Index into ``offs`` of each action's first legal vertical offset (-1: none).
 
-    Offsets are tried in order, each only for the actions still without one: most illegal
-    draws find a surface within a few steps, and checking every offset of every draw cost
-    several times the search itself."""
+    Offsets are tried in order, each only for the actions still without one, so a draw that
+    finds a surface within a few steps is not checked at the offsets beyond it."""
     first = np.full(len(acts), -1)
     todo = np.arange(len(acts))
     for k, d in enumerate(offs):

@@ -276,8 +276,7 @@ class CachedEffects(nn.Module):
 
 def _keeps_tensors(fn: Any, module: nn.Module) -> bool:
     r"""Whether ``fn`` returns every parameter and buffer of ``module`` itself, as a cast to
-    the dtype and device they already have does: applying it would then change nothing. A GP
-    casts its modules to its data's dtype each time it is built, and walking a whole network
-    to do nothing cost more than the check."""
+    the dtype and device they already have does: applying it would then change nothing. (A GP
+    casts its modules to its data's dtype each time it is built.)"""
     tensors = list(module.parameters()) + list(module.buffers())
     return all(t.grad is None and fn(t) is t for t in tensors)
