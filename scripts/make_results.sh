@@ -28,28 +28,32 @@ cd "$(dirname "$0")/.."
   --out results/vt-ssup-published-area-other-keep-dir01.jsonl
 .venv/bin/pik-bench vt --agent ssup --runs 100 --out results/vt-ssup.jsonl --no-progress
 .venv/bin/pik-bench vt --agent rbf --runs 100 --out results/vt-rbf.jsonl --no-progress
-for agent in causal-pik-paper rbf-paper; do
-  .venv/bin/pik-bench vt --agent "$agent" --runs 25 --out "results/vt-$agent.jsonl" --no-progress
-done
+# Causal-PIK rows made before the network became the default effect model pin the simulator's effects
+.venv/bin/pik-bench vt --agent causal-pik-paper --runs 50 --out results/vt-causal-pik-paper.jsonl --no-progress \
+  --config '{"effects": {"model": "simulator"}}'
+.venv/bin/pik-bench vt --agent rbf-paper --runs 25 --out results/vt-rbf-paper.jsonl --no-progress
 .venv/bin/pik-bench vt --agent causal-pik-paper --runs 25 --label causal-pik-paper-band \
-  --no-progress --config '{"candidates": {"prior": {"mode": "band", "sigma": 25}}}' \
+  --no-progress --config '{"effects": {"model": "simulator"}, "candidates": {"prior": {"mode": "band", "sigma": 25}}}' \
   --out results/vt-causal-pik-paper-band.jsonl
 .venv/bin/pik-bench vt --agent causal-pik --runs 25 --label causal-pik-1round --no-progress \
-  --config '{"deliberation": {"first_mental_rounds": null, "act_threshold": Infinity}, "mental": {"settle": null, "noise": {"position_static": 5, "position_moving": 5}}}' \
+  --config '{"effects": {"model": "simulator"}, "deliberation": {"first_mental_rounds": null, "act_threshold": Infinity}, "mental": {"settle": null, "noise": {"position_static": 5, "position_moving": 5}}}' \
   --out results/vt-causal-pik-1round.jsonl
 # The previous defaults: every rollout run to the time limit, a shorter first deliberation
 # (up to 10 rounds, SSUP 124 rollouts; before that 4 rounds, SSUP 20 rollouts) ...
 .venv/bin/pik-bench vt --agent causal-pik --runs 50 --label causal-pik-first10 --no-progress \
-  --config '{"deliberation": {"first_mental_rounds": 10}, "mental": {"settle": null}}' --out results/vt-causal-pik-first10.jsonl
+  --config '{"effects": {"model": "simulator"}, "deliberation": {"first_mental_rounds": 10}, "mental": {"settle": null}}' \
+  --out results/vt-causal-pik-first10.jsonl
 .venv/bin/pik-bench vt --agent rbf --runs 25 --label rbf-first10 --no-progress \
   --config '{"deliberation": {"first_mental_rounds": 10}, "mental": {"settle": null}}' --out results/vt-rbf-first10.jsonl
 .venv/bin/pik-bench vt --agent ssup --runs 25 --label ssup-first124 --no-progress \
   --config '{"deliberation": {"first_max_sims": 124}, "mental": {"settle": null}}' --out results/vt-ssup-first124.jsonl
 for agent in causal-pik rbf; do
+  pin=""; [ "$agent" = causal-pik ] && pin='"effects": {"model": "simulator"}, '
   .venv/bin/pik-bench vt --agent "$agent" --runs 25 --label "$agent-first4" --no-progress \
-    --config '{"deliberation": {"first_mental_rounds": 4}, "mental": {"settle": null}}' --out "results/vt-$agent-first4.jsonl"
+    --config "{$pin\"deliberation\": {\"first_mental_rounds\": 4}, \"mental\": {\"settle\": null}}" \
+    --out "results/vt-$agent-first4.jsonl"
   .venv/bin/pik-bench vt --agent "$agent" --runs 25 --label "$agent-5px" --no-progress \
-    --config '{"deliberation": {"first_mental_rounds": 4}, "mental": {"settle": null, "noise": {"position_static": 5, "position_moving": 5}}}' \
+    --config "{$pin\"deliberation\": {\"first_mental_rounds\": 4}, \"mental\": {\"settle\": null, \"noise\": {\"position_static\": 5, \"position_moving\": 5}}}" \
     --out "results/vt-$agent-5px.jsonl"  # ... and with SSUP's own 5 px position noise
 done
 .venv/bin/pik-bench vt --agent ssup --runs 25 --label ssup-first20 --no-progress \

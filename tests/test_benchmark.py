@@ -669,3 +669,16 @@ def test_manifest_matches_the_archives(archives):
         assert opts.get("--label", entry.agent) == entry.label
         assert Path(opts["--out"]).name + ".gz" == entry.file
         json.loads(opts.get("--config", "{}"))
+
+
+def test_a_file_run_in_pieces_lists_its_configs_in_seed_order():
+    from pik_kernel.bench.manifest import describe_records
+
+    def rec(seed, config):
+        return {"label": "x", "agent_key": "causal-pik", "puzzle": "Basic", "seed": seed,
+                "config": config}
+
+    pinned = {"effects": {"model": "simulator"}}
+    assert describe_records([rec(0, {}), rec(1, {})])["config"] == {}
+    facts = describe_records([rec(2, pinned), rec(0, {}), rec(1, {})])
+    assert facts["config"] == [{}, pinned] and facts["runs"] == 3 and facts["seeds"] == (0, 2)

@@ -40,7 +40,10 @@ class ArchiveEntry:
         label: the runs' ``label``.
         file: the file's name in ``docs/results/``.
         agent: the registry key (the records' ``agent_key``).
-        config: the config overrides the runs were made with (the records' ``config``).
+        config: the config overrides the runs were made with (the records' ``config``); a
+            list of them, in seed order, for a file whose seeds were run in pieces with
+            different overrides of the same agent (a setting pinned after its default
+            changed).
         runs: runs per level.
         seeds: the first and last seed.
         commit: the (short) commit that last wrote the file.
@@ -51,7 +54,7 @@ class ArchiveEntry:
     label: str
     file: str
     agent: str
-    config: dict[str, Any]
+    config: dict[str, Any] | list[dict[str, Any]]
     runs: int
     seeds: tuple[int, int]
     commit: str
@@ -92,8 +95,9 @@ def describe_records(records: Iterable[Mapping[str, Any]]) -> dict[str, Any]:
 
     Returns:
         ``{"label", "agent", "config", "runs", "seeds"}``; ``runs`` is the number of seeds if
-        every level has the same seeds, else ``None``; ``label``, ``agent`` and ``config`` are
-        ``None`` if the records disagree.
+        every level has the same seeds, else ``None``; ``label`` and ``agent`` are ``None`` if
+        the records disagree; ``config`` is the records' one config, or the list of their
+        distinct configs in order of their first seed.
     """
     recs = list(records)
 
@@ -110,7 +114,17 @@ def describe_records(records: Iterable[Mapping[str, Any]]) -> dict[str, Any]:
     return {
         "label": one(k[0] for k in keys),
         "agent": one(r.get("agent_key") for r in recs),
-        "config": one(r.get("config", {}) for r in recs),
+        "config": _configs(recs),
         "runs": len(seeds) if len(seed_sets) == 1 else None,
         "seeds": (seeds[0], seeds[-1]) if seeds else None,
     }
+
+
+def _configs(records: list[Mapping[str, Any]]) -> dict[str, Any] | list[dict[str, Any]]:
+    """The records' config, or their distinct configs in order of their first seed."""
+    distinct: dict[str, dict[str, Any]] = {}
+    for r in sorted(records, key=lambda r: record_key(r)[2]):
+        config = r.get("config", {})
+        distinct.setdefault(json.dumps(config, sort_keys=True), config)
+    configs = list(distinct.values())
+    return configs[0] if len(configs) == 1 else configs
