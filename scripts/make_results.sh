@@ -61,8 +61,7 @@ done
 .venv/bin/pik-bench vt --agent ssup --runs 25 --label ssup-5px --no-progress \
   --config '{"deliberation": {"first_max_sims": null}, "mental": {"settle": null, "noise": {"position_static": 5, "position_moving": 5}}}' \
   --out results/vt-ssup-5px.jsonl
-# The ablation ladder's own rows (oracle effects; seeds 0-49 for the four minus rows and paper-reading, 0-24 for
-# paper-plus-candidates; benchmarks/ablation_ladder.py)
+# The ablation ladder's own rows (oracle effects; seeds 0-49; benchmarks/ablation_ladder.py)
 ladder() { label=$1; agent=$2; config=$3; runs=${4:-25}
   .venv/bin/pik-bench vt --agent "$agent" --runs "$runs" --label "ladder-$label" --no-progress \
     --config "$config" --out "results/vt-ladder-$label.jsonl"; }
@@ -71,7 +70,7 @@ ladder minus-rounds causal-pik "{$ORACLE, \"deliberation\": {\"first_mental_roun
 ladder minus-learn causal-pik "{$ORACLE, \"deliberation\": {\"learn_from_mental\": false}}" 50
 ladder minus-candidates causal-pik "{$ORACLE, \"candidates\": {\"num_candidates\": 500, \"prior_candidates\": 0, \"snap\": 0.0, \"prior\": {\"sigma\": 50.0, \"mode\": \"gaussian\", \"snap\": 0.0}}}" 50
 ladder minus-halfpos causal-pik "{$ORACLE, \"mental\": {\"noise\": {\"position_static\": 5.0, \"position_moving\": 5.0}}}" 50
-ladder paper-plus-candidates causal-pik-paper "{$ORACLE, \"candidates\": {\"num_candidates\": 250, \"prior_candidates\": 250, \"snap\": 60.0, \"prior\": {\"sigma\": 5.0, \"mode\": \"extent\", \"snap\": 60.0}}}"
+ladder paper-plus-candidates causal-pik-paper "{$ORACLE, \"candidates\": {\"num_candidates\": 250, \"prior_candidates\": 250, \"snap\": 60.0, \"prior\": {\"sigma\": 5.0, \"mode\": \"extent\", \"snap\": 60.0}}}" 50
 ladder paper-reading causal-pik-paper-reading "{$ORACLE}" 50
 .venv/bin/python benchmarks/ablation_ladder.py --results results
 .venv/bin/pik-bench summary results/vt-*.jsonl --markdown docs/results-table.md

@@ -5,7 +5,8 @@ whose records name more settings fields, so that ``pik-bench`` refuses to resume
 file). This joins the pieces: records are taken in the order given, a run that appears twice
 must have the same actions and outcomes in both (else the merge stops, naming it), and a seed
 is kept only if every level has it. Lines are copied byte for byte, so archived records are
-not rewritten.
+not rewritten. With ``--keep-earlier``, a repeated run that differs keeps its earlier copy and
+is listed instead (pieces made on two machines, whose floating point can part).
 
     .venv/bin/python scripts/merge_results.py docs/results/vt-causal-pik.jsonl.gz \
         results/vt-causal-pik-29-99.jsonl --out docs/results/vt-causal-pik.jsonl.gz
@@ -34,21 +35,24 @@ def _outcome(record: dict) -> list:
     return [(attempt_action(a), a.get("solved"), a.get("score")) for a in record["attempts"]]
 
 
-def merge(paths: list[Path]) -> tuple[list[bytes], dict]:
+def merge(paths: list[Path], keep_earlier: bool = False) -> tuple[list[bytes], dict]:
     r"""The merged lines and what was kept.
 
     Args:
         paths: results files (``.jsonl`` or ``.jsonl.gz``) of one label, earliest first.
+        keep_earlier: keep the earlier copy of a repeated run that differs (and list it in
+            ``info["differ"]``) instead of stopping.
 
     Returns:
-        ``(lines, info)``: the kept lines, and ``{"levels", "seeds", "repeats", "dropped"}``.
+        ``(lines, info)``: the kept lines, and ``{"levels", "seeds", "repeats", "differ",
+        "dropped"}``.
 
     Raises:
         SystemExit: a record is unreadable, the files hold several labels, or a repeated run
-            differs.
+            differs (without ``keep_earlier``).
     """
     kept: dict[tuple, tuple[bytes, dict]] = {}
-    repeats = 0
+    repeats, differ = 0, []
     for path in paths:
         for i, line in enumerate(_lines(path), 1):
             try:
@@ -57,9 +61,12 @@ def merge(paths: list[Path]) -> tuple[list[bytes], dict]:
             except (ValueError, KeyError, TypeError) as err:
                 sys.exit(f"{path}: record {i} is unreadable ({err})")
             if key in kept:
-                if _outcome(kept[key][1]) != _outcome(record):
+                if _outcome(kept[key][1]) == _outcome(record):
+                    repeats += 1
+                elif keep_earlier:
+                    differ.append(key)
+                else:
                     sys.exit(f"{path}: run {key} differs from the earlier copy")
-                repeats += 1
                 continue
             kept[key] = (line, record)
     labels = {k[0] for k in kept}
@@ -70,18 +77,22 @@ def merge(paths: list[Path]) -> tuple[list[bytes], dict]:
     complete = {s for s in seeds if all((*labels, lvl, s) in kept for lvl in levels)}
     lines = [line for key, (line, _) in kept.items() if key[2] in complete]
     return lines, {"levels": len(levels), "seeds": sorted(complete), "repeats": repeats,
-                   "dropped": sorted(set(seeds) - complete)}
+                   "differ": differ, "dropped": sorted(set(seeds) - complete)}
 
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("inputs", nargs="+", type=Path)
     parser.add_argument("--out", type=Path, required=True, help="a .jsonl.gz archive")
+    parser.add_argument("--keep-earlier", action="store_true",
+                        help="keep the earlier copy of a repeated run that differs")
     args = parser.parse_args(argv)
-    lines, info = merge(args.inputs)
+    lines, info = merge(args.inputs, args.keep_earlier)
     seeds = info["seeds"]
+    differ = f", {len(info['differ'])} differ (earlier copy kept): " \
+        + ", ".join(f"{lvl} seed {s}" for _, lvl, s in info["differ"]) if info["differ"] else ""
     print(f"{info['levels']} levels, {len(seeds)} complete seeds ({seeds[0]}-{seeds[-1]}), "
-          f"{info['repeats']} repeated runs identical, incomplete seeds dropped: "
+          f"{info['repeats']} repeated runs identical{differ}, incomplete seeds dropped: "
           f"{info['dropped'] or 'none'}")
     if seeds != list(range(seeds[0], seeds[-1] + 1)):
         print("warning: the kept seeds are not contiguous", file=sys.stderr)

@@ -50,6 +50,19 @@ def test_a_repeated_run_that_differs_stops_the_merge(tmp_path):
         merge_results.merge([one, two])
 
 
+def test_keep_earlier_keeps_the_first_copy_of_a_run_that_differs_and_lists_it(tmp_path, capsys):
+    one = _write(tmp_path / "one.jsonl", [_record("A", 0, x=1.0), _record("A", 1)])
+    two = _write(tmp_path / "two.jsonl", [_record("A", 0, x=1.5), _record("A", 1),
+                                           _record("A", 2)])
+    out = tmp_path / "merged.jsonl.gz"
+    assert merge_results.main([str(one), str(two), "--out", str(out), "--keep-earlier"]) == 0
+    kept = [json.loads(line) for line in gzip.decompress(out.read_bytes()).splitlines()]
+    assert [(r["seed"], r["attempts"][0]["action"]["x"]) for r in kept] == [
+        (0, 1.0), (1, 1.0), (2, 1.0)]
+    assert "1 repeated runs identical, 1 differ (earlier copy kept): A seed 0" in \
+        capsys.readouterr().out
+
+
 def test_files_of_several_labels_are_refused(tmp_path):
     one = _write(tmp_path / "one.jsonl", [_record("A", 0)])
     two = _write(tmp_path / "two.jsonl", [{**_record("A", 1), "label": "b"}])
