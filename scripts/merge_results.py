@@ -89,8 +89,10 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     lines, info = merge(args.inputs, args.keep_earlier)
     seeds = info["seeds"]
-    differ = f", {len(info['differ'])} differ (earlier copy kept): " \
-        + ", ".join(f"{lvl} seed {s}" for _, lvl, s in info["differ"]) if info["differ"] else ""
+    differ = ""
+    if info["differ"]:
+        differ = f", {len(info['differ'])} differ (earlier copy kept): " + ", ".join(
+            f"{lvl} seed {s}" for _, lvl, s in info["differ"])
     print(f"{info['levels']} levels, {len(seeds)} complete seeds ({seeds[0]}-{seeds[-1]}), "
           f"{info['repeats']} repeated runs identical{differ}, incomplete seeds dropped: "
           f"{info['dropped'] or 'none'}")
