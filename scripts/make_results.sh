@@ -48,8 +48,8 @@ cd "$(dirname "$0")/.."
 .venv/bin/pik-bench vt --agent ssup --runs 25 --label ssup-first124 --no-progress \
   --config '{"deliberation": {"first_max_sims": 124}, "mental": {"settle": null}}' --out results/vt-ssup-first124.jsonl
 for agent in causal-pik rbf; do
-  pin=""; [ "$agent" = causal-pik ] && pin='"effects": {"model": "simulator"}, '
-  .venv/bin/pik-bench vt --agent "$agent" --runs 25 --label "$agent-first4" --no-progress \
+  pin=""; runs=25; [ "$agent" = causal-pik ] && pin='"effects": {"model": "simulator"}, ' && runs=50
+  .venv/bin/pik-bench vt --agent "$agent" --runs "$runs" --label "$agent-first4" --no-progress \
     --config "{$pin\"deliberation\": {\"first_mental_rounds\": 4}, \"mental\": {\"settle\": null}}" \
     --out "results/vt-$agent-first4.jsonl"
   .venv/bin/pik-bench vt --agent "$agent" --runs 25 --label "$agent-5px" --no-progress \
