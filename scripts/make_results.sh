@@ -54,7 +54,7 @@ for agent in causal-pik rbf; do
   .venv/bin/pik-bench vt --agent "$agent" --runs "$runs" --label "$agent-first4" --no-progress \
     --config "{$pin\"deliberation\": {\"first_mental_rounds\": 4}, \"mental\": {\"settle\": null}}" \
     --out "results/vt-$agent-first4.jsonl"
-  .venv/bin/pik-bench vt --agent "$agent" --runs 25 --label "$agent-5px" --no-progress \
+  .venv/bin/pik-bench vt --agent "$agent" --runs "$runs" --label "$agent-5px" --no-progress \
     --config "{$pin\"deliberation\": {\"first_mental_rounds\": 4}, \"mental\": {\"settle\": null, \"noise\": {\"position_static\": 5, \"position_moving\": 5}}}" \
     --out "results/vt-$agent-5px.jsonl"  # ... and with SSUP's own 5 px position noise
 done
