@@ -1,7 +1,7 @@
 """The ablation ladder: from the paper's loop to the defaults one change at a time, then each
 change removed from the defaults, every row on the same levels and seeds.
 
-    python benchmarks/ablation_ladder.py [--runs 25] [--boot 2000] [--results DIR ...]
+    python benchmarks/ablation_ladder.py [--runs 50] [--boot 2000] [--results DIR ...]
 
 (``scripts/make_results.sh`` makes the rows that are not archives of earlier defaults.)
 
@@ -135,7 +135,7 @@ def describe(a: dict[str, Any], b: dict[str, Any]) -> str:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--runs", type=int, default=25, help="seeds 0..runs-1 of every row")
+    ap.add_argument("--runs", type=int, default=50, help="seeds 0..runs-1 of every row")
     ap.add_argument("--boot", type=int, default=2000)
     ap.add_argument("--results", type=Path, nargs="*", default=[Path("results")],
                     help="folders searched before docs/results")

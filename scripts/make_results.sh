@@ -37,7 +37,7 @@ cd "$(dirname "$0")/.."
   --out results/vt-causal-pik-paper-band.jsonl
 # The archives of causal-pik-1round, -5px and -first4 replay only at the commits they were made from
 # (4cc8603, d0ef7c2, b88eeb5; docs/results/MANIFEST.json): these three commands are today's nearest.
-.venv/bin/pik-bench vt --agent causal-pik --runs 25 --label causal-pik-1round --no-progress \
+.venv/bin/pik-bench vt --agent causal-pik --runs 50 --label causal-pik-1round --no-progress \
   --config '{"effects": {"model": "simulator"}, "deliberation": {"first_mental_rounds": null, "act_threshold": Infinity}, "mental": {"settle": null, "noise": {"position_static": 5, "position_moving": 5}}}' \
   --out results/vt-causal-pik-1round.jsonl
 # The previous defaults: every rollout run to the time limit, a shorter first deliberation
