@@ -114,17 +114,19 @@ def describe_records(records: Iterable[Mapping[str, Any]]) -> dict[str, Any]:
     return {
         "label": one(k[0] for k in keys),
         "agent": one(r.get("agent_key") for r in recs),
-        "config": _configs(recs),
+        "config": _configs(recs, [k[2] for k in keys]),
         "runs": len(seeds) if len(seed_sets) == 1 else None,
         "seeds": (seeds[0], seeds[-1]) if seeds else None,
     }
 
 
-def _configs(records: list[Mapping[str, Any]]) -> dict[str, Any] | list[dict[str, Any]]:
-    """The records' config, or their distinct configs in order of their first seed."""
+def _configs(records: list[Mapping[str, Any]],
+             seeds: list[int]) -> dict[str, Any] | list[dict[str, Any]]:
+    """The records' config, or their distinct configs in order of their first seed (``seeds``:
+    each record's)."""
     distinct: dict[str, dict[str, Any]] = {}
-    for r in sorted(records, key=lambda r: record_key(r)[2]):
-        config = r.get("config", {})
+    for i in sorted(range(len(records)), key=seeds.__getitem__):
+        config = records[i].get("config", {})
         distinct.setdefault(json.dumps(config, sort_keys=True), config)
     configs = list(distinct.values())
     return configs[0] if len(configs) == 1 else configs
