@@ -143,6 +143,11 @@ def test_cross_section_checks_name_the_field():
         SSUPConfig.of(scene_pool=None)
     with pytest.raises(ValueError, match="config must be a CausalPIKConfig"):
         CausalPIKAgent({"num_top": 3})
+    for bad in (0, 2.0, None):
+        with pytest.raises(ValueError, match="MentalConfig.substep_factor"):
+            MentalConfig(substep_factor=bad)
+    assert make_agent("causal-pik", {"mental": {"substep_factor": 2}}).config.mental == \
+        MentalConfig(substep_factor=2)
 
 
 # ---- the bench's JSON configs -----------------------------------------------------------------

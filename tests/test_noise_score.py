@@ -17,7 +17,9 @@ from puzzles.noise import (
     REDRAW,
     MentalSimulator,
     NoiseParams,
+    coarser_physics,
     collision_noise,
+    merged_substeps,
     noisy_spec,
     scene_contacts,
     static_groups,
@@ -162,6 +164,38 @@ def test_same_seed_same_rollout(basic):
     for r1, r2 in zip(first, [d.run(SOLVING) for _ in range(3)], strict=True):
         _same(r1, r2)
     assert not np.array_equal(first[0].positions[-1], first[1].positions[-1])
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.lists(st.floats(1e-4, 1.0), min_size=1, max_size=30), st.integers(1, 40))
+def test_merged_substeps_cover_the_same_time(substeps, factor):
+    merged = merged_substeps(substeps, factor)
+    assert len(merged) == math.ceil(len(substeps) / factor)
+    assert math.isclose(sum(merged), sum(substeps), rel_tol=1e-12)
+    assert len(set(merged)) == 1
+
+
+def test_coarser_physics_hook_merges_the_substeps(basic):
+    sim = Simulation(basic.spec, basic.physics)
+    steps = list(sim.substeps)
+    coarser_physics(2)(sim)
+    assert sim.substeps == merged_substeps(steps, 2)
+    assert len(sim.substeps) < len(steps)
+
+
+def test_coarser_mental_simulator(basic):
+    fine = MentalSimulator(basic, seed=3)
+    _same(fine.run(SOLVING, seed=4),
+          MentalSimulator(basic, seed=3, substep_factor=1).run(SOLVING, seed=4))
+    coarse = MentalSimulator(basic, seed=3, substep_factor=2)
+    assert coarse.scene(4) == fine.scene(4)  # scenes are drawn with the true physics
+    a, b = coarse.run(SOLVING, seed=4), fine.run(SOLVING, seed=4)
+    assert np.array_equal(a.times[:5], b.times[:5])  # imagined time keeps the true pace
+    assert not np.array_equal(a.positions[5:10], b.positions[5:10])
+    _same(a, MentalSimulator(basic, seed=3, substep_factor=2).run(SOLVING, seed=4))
+    for bad in (0, 1.5, True):
+        with pytest.raises(ValueError, match="substep_factor"):
+            MentalSimulator(basic, substep_factor=bad)
 
 
 def test_seeds_differ_and_scene_is_shared_across_actions(basic):

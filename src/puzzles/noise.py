@@ -442,6 +442,30 @@ def collision_noise(params: NoiseParams, rng: np.random.Generator, *,
 _NOISY_PAIRS = ((COLTYPE_SOLID, COLTYPE_SOLID), (COLTYPE_PLACED, COLTYPE_SOLID))
 
 
+def merged_substeps(substeps: list[float], factor: int) -> list[float]:
+    r"""A clock step's physics ``substeps`` (s) merged ``factor`` at a time: ``ceil(n / factor)``
+    equal steps that cover the same physics time as the ``n`` given ones."""
+    n = -(-len(substeps) // factor)
+    return [sum(substeps) / n] * n
+
+
+def coarser_physics(factor: int) -> Callable[[Simulation], None]:
+    r"""An ``on_build`` hook that runs a simulation's physics in steps ``factor`` times as long.
+
+    Each clock step takes :func:`merged_substeps` of the world's substeps, so imagined time runs
+    at the true world's pace while Chipmunk steps about ``1 / factor`` as often. Collision
+    noise is drawn once per contact and step, so a coarser imagined world is also drawn
+    fewer perturbations per second of its contacts. ``factor=1`` does nothing.
+    """
+    if factor == 1:
+        return _noop
+
+    def coarsen(sim: Simulation) -> None:
+        sim.substeps = merged_substeps(sim.substeps, factor)
+
+    return coarsen
+
+
 def _python_noisify(rng: np.random.Generator, sd_e: float, sd_dir: float,
                     copy_first_point: bool) -> Callable[[Any], None]:
     """The Python callback's body: noise on one raw ``cpArbiter *``."""
@@ -583,6 +607,12 @@ def _check_seed(seed: Any, what: str = "seed") -> int:
     return int(seed)
 
 
+def _check_factor(factor: Any) -> int:
+    if isinstance(factor, bool) or not isinstance(factor, (int, np.integer)) or factor < 1:
+        raise ValueError(f"substep_factor must be a positive integer, got {factor!r}")
+    return int(factor)
+
+
 class MentalSimulator:
     r"""Noisy rollouts of a puzzle: an agent's imperfect internal model of the true world.
 
@@ -607,14 +637,22 @@ class MentalSimulator:
             :class:`~puzzles.rollout.SettleRule`); ``None`` (the default) runs every rollout to
             the win, sleep or the time limit. Collision noise keeps resting contacts
             jittering, so noisy rollouts rarely sleep and most run the full time limit.
+        substep_factor: Imagine with physics steps this many times as long as the true
+            world's (:func:`coarser_physics`); 1 (the default) steps as the true world does.
+            The noisy scenes themselves are drawn with the true physics either way.
+
+    Raises:
+        ValueError: ``substep_factor`` is not a positive integer.
     """
 
     def __init__(self, puzzle: Puzzle, params: NoiseParams | None = None, seed: int = 0, *,
                  copy_first_point: bool = False, max_attempts: int = MAX_ATTEMPTS,
                  cache_size: int = 256, condition_on_baseline: bool = False,
-                 max_redraws: int = 20, settle: SettleRule | None = None):
+                 max_redraws: int = 20, settle: SettleRule | None = None,
+                 substep_factor: int = 1):
         self.puzzle = puzzle
         self.settle = settle
+        self.substep_factor = _check_factor(substep_factor)
         self.params = NoiseParams() if params is None else params
         self.seed = _check_seed(seed)
         self.copy_first_point = copy_first_point
@@ -670,11 +708,16 @@ class MentalSimulator:
     def _simulate(self, action: Any, entropy: tuple[int, ...], record: bool) -> Rollout:
         scene_rng, collision_rng = self._generators(entropy)
         spec = self._scene(entropy, scene_rng)
-        hook = None
+        hooks = [coarser_physics(self.substep_factor)]
         if self.params.collision_noise:
-            hook = collision_noise(self.params, collision_rng,
-                                   copy_first_point=self.copy_first_point)
-        return self.puzzle.run(action, record=record, spec=spec, on_build=hook,
+            hooks.append(collision_noise(self.params, collision_rng,
+                                         copy_first_point=self.copy_first_point))
+
+        def build(sim: Simulation) -> None:
+            for hook in hooks:
+                hook(sim)
+
+        return self.puzzle.run(action, record=record, spec=spec, on_build=build,
                                settle=self.settle)
 
     def _no_action(self, entropy: tuple[int, ...]) -> Rollout:

@@ -41,6 +41,10 @@ class MentalConfig:
         scene_pool: draw the noisy worlds from a pool of this many per episode (each built
             once) instead of fresh ones; ``None``: fresh worlds. How an agent draws from the
             pool is the agent's (Causal-PIK: in turn; SSUP: at random).
+        substep_factor: imagine with physics steps this many times as long as the true
+            world's, at the same pace of imagined time (1: the true world's steps). Cheaper
+            rollouts, a coarser model: contacts resolve less exactly and collision noise is
+            drawn at fewer steps.
 
     Raises:
         ValueError: a field of the wrong kind (names the field).
@@ -50,6 +54,7 @@ class MentalConfig:
     settle: SettleRule | None = field(default_factory=SettleRule)
     counterfactual: bool = False
     scene_pool: int | None = None
+    substep_factor: int = 1
 
     def __post_init__(self) -> None:
         if not isinstance(self.noise, NoiseParams):
@@ -60,8 +65,11 @@ class MentalConfig:
                              f"got {self.counterfactual!r}")
         object.__setattr__(self, "scene_pool", check_int("MentalConfig.scene_pool",
                                                          self.scene_pool, allow_none=True))
+        object.__setattr__(self, "substep_factor", check_int("MentalConfig.substep_factor",
+                                                             self.substep_factor))
 
     def simulator(self, puzzle: Puzzle, seed: int) -> MentalSimulator:
         r"""The episode's mental simulator of ``puzzle``."""
         return MentalSimulator(puzzle, self.noise, seed=seed, settle=self.settle,
-                               condition_on_baseline=self.counterfactual)
+                               condition_on_baseline=self.counterfactual,
+                               substep_factor=self.substep_factor)
