@@ -12,7 +12,9 @@ the factors take turns on the same rollouts, ``--rounds`` times, in one process 
 
 The table gives, per factor: the time per imagined rollout, how often real solutions and real
 failures solve the imagined worlds (a useful mental simulator keeps the first well above the
-second), and how far each action's imagined success rate moves from factor 1's.
+second), and how far each action's imagined success rate moves from factor 1's. For scale, the
+row "1, other worlds" is factor 1 on another draw of noisy worlds (simulator seed 1): how far
+the rates move with no change of physics at all.
 """
 
 from __future__ import annotations
@@ -29,6 +31,8 @@ from pik_kernel.agents.bo_config import CausalPIKConfig
 from pik_kernel.agents.mental import MentalConfig
 from puzzles.families.vt.library import ORIGINAL_LEVELS, load_puzzle
 
+OTHER = "1, other worlds"
+
 
 def _rates(sim, actions: list, worlds: int) -> list[float]:
     return [float(np.mean([sim.run(a, seed=s, record=False).solved for s in range(worlds)]))
@@ -44,10 +48,12 @@ def level_row(level: str, factors: list[int], worlds: int, n_actions: int,
     failing = [a for a, r in zip(acts, runs, strict=True) if r.legal and not r.solved][:n_actions]
     sims = {f: dataclasses.replace(MentalConfig(), substep_factor=f).simulator(puzzle, 0)
             for f in factors}
+    sims[OTHER] = MentalConfig().simulator(puzzle, 1)
+    factors = [*factors, OTHER]
     for sim in sims.values():  # noisy scenes drawn (and cached) before any timing
         [sim.scene(s) for s in range(worlds)]
     seconds = dict.fromkeys(factors, 0.0)
-    rates: dict[int, tuple[list[float], list[float]]] = {}
+    rates: dict[int | str, tuple[list[float], list[float]]] = {}
     for _ in range(rounds):
         for f in factors:
             t = time.perf_counter()
@@ -79,6 +85,7 @@ def main() -> None:
           "| mean change of an action's rate from factor 1 |")
     print("|---|---|---|---|---|---|")
     base_ms = _mean([r["ms"][1] for r in rows])
+    factors.append(OTHER)
     for f in factors:
         ms = _mean([r["ms"][f] for r in rows])
         sol = _mean([x for r in rows for x in r["rates"][f][0]])
@@ -88,7 +95,7 @@ def main() -> None:
         print(f"| {f} | {ms:.2f} | {ms / base_ms:.3f} | {100 * sol:.0f} % | {100 * fail:.0f} % "
               f"| {100 * moved:.1f} points |")
     print("\nper level, solutions / failures solving the imagined worlds:")
-    print("| level | " + " | ".join(f"factor {f}" for f in factors) + " |")
+    print("| level | " + " | ".join(f"factor {f}" for f in factors[:-1]) + f" | {OTHER} |")
     print("|---|" + "---|" * len(factors))
     for r in rows:
         cells = [f"{100 * _mean(r['rates'][f][0]):.0f} / {100 * _mean(r['rates'][f][1]):.0f} %"

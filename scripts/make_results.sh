@@ -7,6 +7,10 @@ cd "$(dirname "$0")/.."
 .venv/bin/pik-bench vt --agent causal-pik --runs 100 --out results/vt-causal-pik.jsonl --no-progress
 .venv/bin/pik-bench vt --agent causal-pik --label causal-pik-oracle --runs 50 --no-progress \
   --config '{"effects": {"model": "simulator"}}' --out results/vt-causal-pik-oracle.jsonl
+# CausalPIKConfig.fast() (agent causal-pik-fast): coarser imagined physics and closed-form fits
+.venv/bin/pik-bench vt --agent causal-pik --runs 100 --label causal-pik-coarse-closed-form --no-progress \
+  --config '{"mental": {"substep_factor": 2}, "gp": {"gradients": "closed-form"}}' \
+  --out results/vt-causal-pik-coarse-closed-form.jsonl
 .venv/bin/pik-bench vt --agent random --runs 100 --out results/vt-random.jsonl --no-progress
 # SSUP as published: reported on seeds 10-109 (its prior was chosen on seeds 0-9)
 .venv/bin/pik-bench vt --agent ssup-published --runs 100 --seed 10 \

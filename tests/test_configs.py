@@ -136,6 +136,16 @@ def test_paper_reading_is_the_paper_with_the_defaults_deliberation():
     assert agent_factory("causal-pik-paper-reading")().config == reading
 
 
+def test_fast_preset_is_the_defaults_with_two_cheaper_options():
+    fast, defaults = CausalPIKConfig.fast(), CausalPIKConfig()
+    assert fast.mental == dataclasses.replace(defaults.mental, substep_factor=2)
+    assert fast.gp == dataclasses.replace(defaults.gp, gradients="closed-form")
+    assert dataclasses.replace(fast, mental=defaults.mental, gp=defaults.gp) == defaults
+    assert CausalPIKConfig.fast(num_candidates=64).candidates.num_candidates == 64
+    from pik_kernel.bench.registry import agent_factory
+    assert agent_factory("causal-pik-fast")().config == fast
+
+
 def test_cross_section_checks_name_the_field():
     with pytest.raises(ValueError, match="MentalConfig.scene_pool"):
         CausalPIKConfig.of(scene_pool=2, mental_samples=3)

@@ -266,6 +266,22 @@ class CausalPIKConfig:
                     act_threshold=defaults.act_threshold, settle=cls().mental.settle)
         return cls.paper(**{**base, **fields})
 
+    @classmethod
+    def fast(cls, **fields: Any) -> CausalPIKConfig:
+        r"""The defaults, made cheaper where two options cost no AUCCESS in our tables:
+        imagined physics in steps twice as long (``mental.substep_factor=2``) and the GP
+        fits' closed-form gradients (``gp.gradients="closed-form"``). The agent then
+        imagines a coarser world than the real one, and its fits part from autograd's in the
+        last digits, so its actions are not the defaults'.
+
+        Args:
+            fields: fields to change from that configuration (by their own names).
+        """
+        base = cls()
+        base = replace(base, mental=replace(base.mental, substep_factor=2),
+                       gp=replace(base.gp, gradients="closed-form"))
+        return replace_flat(base, fields)
+
     def __post_init__(self) -> None:
         pool = self.mental.scene_pool
         if pool is not None and pool < self.deliberation.mental_samples:

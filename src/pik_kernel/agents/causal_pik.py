@@ -67,6 +67,7 @@ from puzzles.rollout import Rollout
 from puzzles.score import mental_score
 
 __all__ = ["BOAgent", "CausalPIKAgent", "CausalPIKConfig", "NumericalTrouble", "RBFBOAgent",
+           "fast_causal_pik",
            "paper_causal_pik", "paper_rbf", "paper_reading_causal_pik"]
 
 def _round_index(attempt: int, round_: int) -> int:
@@ -439,6 +440,12 @@ def paper_reading_causal_pik(config: CausalPIKConfig | None = None) -> CausalPIK
     r"""Causal-PIK with our reading of the paper's loop (:meth:`CausalPIKConfig.paper_reading`)
     unless ``config``."""
     return CausalPIKAgent(config if config is not None else CausalPIKConfig.paper_reading())
+
+
+def fast_causal_pik(config: CausalPIKConfig | None = None) -> CausalPIKAgent:
+    r"""Causal-PIK with the cheaper settings of :meth:`CausalPIKConfig.fast` unless
+    ``config``."""
+    return CausalPIKAgent(config if config is not None else CausalPIKConfig.fast())
 
 
 def paper_rbf(config: CausalPIKConfig | None = None) -> RBFBOAgent:

@@ -25,6 +25,7 @@ AGENTS: dict[str, str | Callable[..., Any]] = {
     "ssup-published": "pik_kernel.agents.ssup:published_ssup",
     "ssup-reproduction": "pik_kernel.agents.ssup:reproduced_ssup",
     "causal-pik": "pik_kernel.agents.causal_pik:CausalPIKAgent",
+    "causal-pik-fast": "pik_kernel.agents.causal_pik:fast_causal_pik",
     "causal-pik-oracle": "pik_kernel.agents.causal_pik:oracle_causal_pik",
     "rbf": "pik_kernel.agents.causal_pik:RBFBOAgent",
     "causal-pik-paper": "pik_kernel.agents.causal_pik:paper_causal_pik",
