@@ -667,7 +667,8 @@ class MentalSimulator:
         self._resolved: OrderedDict[tuple[int, ...], tuple[int, ...]] = OrderedDict()
 
     def __repr__(self) -> str:
-        return f"MentalSimulator({self.puzzle!r}, {self.params!r}, seed={self.seed})"
+        coarse = f", substep_factor={self.substep_factor}" if self.substep_factor != 1 else ""
+        return f"MentalSimulator({self.puzzle!r}, {self.params!r}, seed={self.seed}{coarse})"
 
     @property
     def contacts(self) -> SceneContacts:

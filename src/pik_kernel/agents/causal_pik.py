@@ -67,8 +67,7 @@ from puzzles.rollout import Rollout
 from puzzles.score import mental_score
 
 __all__ = ["BOAgent", "CausalPIKAgent", "CausalPIKConfig", "NumericalTrouble", "RBFBOAgent",
-           "fast_causal_pik",
-           "paper_causal_pik", "paper_rbf", "paper_reading_causal_pik"]
+           "fast_causal_pik", "paper_causal_pik", "paper_rbf", "paper_reading_causal_pik"]
 
 def _round_index(attempt: int, round_: int) -> int:
     """A distinct index per (attempt, round) of mental simulation, for fresh noise seeds."""
