@@ -95,6 +95,8 @@ class SamplingConfig:
             proportion to the object's area; :class:`~puzzles.families.vt.priors.ObjectPrior`).
         prior_keep_choice: an illegal prior draw redraws only its position, around the same
             object, on the same side, with the same tool (``ObjectPrior.keep_choice``).
+        prior_reach: ``"above-below"``: the sd (px) of a draw's distance from the object's
+            edge (``ObjectPrior.reach``); ``None``: uniform over the whole side.
     """
 
     n_init_per_category: int = 3
@@ -106,6 +108,7 @@ class SamplingConfig:
     max_policy_tries: int = 50
     prior_weights: str = "uniform"
     prior_keep_choice: bool = False
+    prior_reach: float | None = None
 
     def __post_init__(self) -> None:
         check_choice("SSUPConfig.prior_weights", self.prior_weights, PRIOR_WEIGHTS)
@@ -116,6 +119,7 @@ class SamplingConfig:
         check_real("SSUPConfig.prior_sigma", self.prior_sigma, strict=True)
         check_real("SSUPConfig.snap", self.snap)
         check_real("SSUPConfig.retry_radius", self.retry_radius)
+        check_real("SSUPConfig.prior_reach", self.prior_reach, strict=True, allow_none=True)
 
 
 REWARDS = ("score", "published")
@@ -476,7 +480,8 @@ class SSUPAgent(BaseAgent):
             raise ValueError(f"config must be an SSUPConfig, got {self.config!r}")
         s = self.config.sampling
         self.prior = ObjectPrior(sigma=s.prior_sigma, mode=s.prior_mode, snap=s.snap,
-                                 weights=s.prior_weights, keep_choice=s.prior_keep_choice)
+                                 weights=s.prior_weights, keep_choice=s.prior_keep_choice,
+                                 reach=s.prior_reach)
 
     def __repr__(self) -> str:
         return f"SSUPAgent({self.config!r})"

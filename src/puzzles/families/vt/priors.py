@@ -109,6 +109,10 @@ class ObjectPrior:
             new choice. The choice is then distributed as drawn, not in proportion to how
             often its region is legal: the narrow free space under a span is reached as
             often as the open air over it.
+        reach: ``"above-below"`` only: how far from the object's edge ``y`` lies. ``None``
+            (the default) draws it uniformly over the whole side, floor to bottom or top to
+            ceiling; a number draws the distance from a half-normal with this sd (px), so
+            draws stay near the object.
 
     Raises:
         ValueError: an unknown ``mode`` or ``weights``, a non-positive ``sigma`` or a negative
@@ -121,6 +125,7 @@ class ObjectPrior:
     snap: float = 0.0
     weights: str = "uniform"
     keep_choice: bool = False
+    reach: float | None = None
 
     def __post_init__(self) -> None:
         if self.mode not in MODES:
@@ -134,6 +139,10 @@ class ObjectPrior:
         if not (isinstance(self.snap, (int, float)) and math.isfinite(self.snap)
                 and self.snap >= 0):
             raise ValueError(f"ObjectPrior.snap must be a non-negative number, got {self.snap!r}")
+        if self.reach is not None and not (isinstance(self.reach, (int, float))
+                                           and math.isfinite(self.reach) and self.reach > 0):
+            raise ValueError(f"ObjectPrior.reach must be None or a positive number, "
+                             f"got {self.reach!r}")
         if not isinstance(self.max_tries, int) or self.max_tries < 0:
             raise ValueError(
                 f"ObjectPrior.max_tries must be a non-negative integer, got {self.max_tries!r}")
@@ -194,12 +203,15 @@ class ObjectPrior:
     def _above_below(self, puzzle: Puzzle, tools: list[str], pick: np.ndarray,
                      rng: np.random.Generator, below: np.ndarray | None = None) -> np.ndarray:
         """``x`` over the picked object's widened extent (jittered by ``sigma``), ``y``
-        uniform under it (floor to its bottom) or over it (its top to the ceiling), evenly."""
+        under it or over it, evenly: uniform over that side, or within ``reach`` of it."""
         box = self.boxes(puzzle)[pick]
         n = len(tools)
         x = rng.uniform(*self._widened_spans(puzzle, tools, pick)) + rng.normal(0, self.sigma, n)
         if below is None:
             below = rng.random(n) < 0.5
+        if self.reach is not None:
+            gap = np.abs(rng.normal(0, self.reach, n))
+            return np.stack([x, np.where(below, box[:, 1] - gap, box[:, 3] + gap)], axis=1)
         y = np.where(below, rng.uniform(0, 1, n) * box[:, 1],
                      box[:, 3] + rng.uniform(0, 1, n) * (puzzle.height - box[:, 3]))
         return np.stack([x, y], axis=1)
