@@ -268,11 +268,11 @@ class CausalPIKConfig:
 
     @classmethod
     def fast(cls, **fields: Any) -> CausalPIKConfig:
-        r"""The defaults, made cheaper where two options cost no AUCCESS in our tables:
-        imagined physics in steps twice as long (``mental.substep_factor=2``) and the GP
-        fits' closed-form gradients (``gp.gradients="closed-form"``). The agent then
-        imagines a coarser world than the real one, and its fits part from autograd's in the
-        last digits, so its actions are not the defaults'.
+        r"""The defaults with two cheaper options: imagined physics in steps twice as long
+        (``mental.substep_factor=2``) and the GP fits' closed-form gradients
+        (``gp.gradients="closed-form"``). The agent then imagines a coarser world than the
+        real one, and its fits part from autograd's in the last digits, so its actions are
+        not the defaults' (``docs/results.md`` compares the two).
 
         Args:
             fields: fields to change from that configuration (by their own names).
