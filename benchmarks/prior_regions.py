@@ -21,9 +21,8 @@ from pathlib import Path
 import numpy as np
 from published_first_attempts import published_first_runs  # benchmarks/: this folder
 
-from pik_kernel.agents.ssup import SSUPConfig
+from pik_kernel.agents.ssup import SSUPAgent, SSUPConfig
 from puzzles.families.vt.library import load_puzzle, reference_dir
-from puzzles.families.vt.priors import ObjectPrior
 
 
 def _inside(points: np.ndarray, box: list[float]) -> np.ndarray:
@@ -45,12 +44,10 @@ def main() -> None:
     ref = args.reference or reference_dir()
     if ref is None:
         raise SystemExit("no reference folder: pass --reference ../shared/reference")
-    sampling = dataclasses.replace(SSUPConfig.reproduction().sampling,
-                                   **json.loads(args.config).get("sampling", {}))
+    config = SSUPConfig.reproduction()
+    sampling = dataclasses.replace(config.sampling, **json.loads(args.config).get("sampling", {}))
+    prior = SSUPAgent(dataclasses.replace(config, sampling=sampling)).prior
     puzzle = load_puzzle(args.level)
-    prior = ObjectPrior(sigma=sampling.prior_sigma, mode=sampling.prior_mode,
-                        weights=sampling.prior_weights, keep_choice=sampling.prior_keep_choice,
-                        reach=sampling.prior_reach)
     rng = np.random.default_rng(args.seed)
     drawn = np.array([(a.x, a.y) for a in prior.sample_many(puzzle, args.draws, rng)])
     runs = published_first_runs(Path(ref))[args.level]

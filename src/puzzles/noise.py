@@ -601,16 +601,23 @@ def _install_compiled(sim: Simulation, handlers: list[Any], rng: np.random.Gener
 
 
 # ---- the mental simulator -----------------------------------------------------------------
-def _check_seed(seed: Any, what: str = "seed") -> int:
-    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
-        raise ValueError(f"{what} must be a non-negative integer, got {seed!r}")
+def _chained(hooks: list[Callable[[Simulation], None]]) -> Callable[[Simulation], None] | None:
+    """One ``on_build`` hook that calls ``hooks`` in order (``None`` for none)."""
+    if len(hooks) < 2:
+        return hooks[0] if hooks else None
+
+    def build(sim: Simulation) -> None:
+        for hook in hooks:
+            hook(sim)
+
+    return build
+
+
+def _check_seed(seed: Any, what: str = "seed", low: int = 0) -> int:
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < low:
+        rule = "a non-negative integer" if low == 0 else f"an integer >= {low}"
+        raise ValueError(f"{what} must be {rule}, got {seed!r}")
     return int(seed)
-
-
-def _check_factor(factor: Any) -> int:
-    if isinstance(factor, bool) or not isinstance(factor, (int, np.integer)) or factor < 1:
-        raise ValueError(f"substep_factor must be a positive integer, got {factor!r}")
-    return int(factor)
 
 
 class MentalSimulator:
@@ -652,7 +659,8 @@ class MentalSimulator:
                  substep_factor: int = 1):
         self.puzzle = puzzle
         self.settle = settle
-        self.substep_factor = _check_factor(substep_factor)
+        self.substep_factor = _check_seed(substep_factor, "substep_factor", low=1)
+        self._coarsen = coarser_physics(self.substep_factor)
         self.params = NoiseParams() if params is None else params
         self.seed = _check_seed(seed)
         self.copy_first_point = copy_first_point
@@ -709,16 +717,11 @@ class MentalSimulator:
     def _simulate(self, action: Any, entropy: tuple[int, ...], record: bool) -> Rollout:
         scene_rng, collision_rng = self._generators(entropy)
         spec = self._scene(entropy, scene_rng)
-        hooks = [coarser_physics(self.substep_factor)]
+        hooks = [self._coarsen] if self.substep_factor > 1 else []
         if self.params.collision_noise:
             hooks.append(collision_noise(self.params, collision_rng,
                                          copy_first_point=self.copy_first_point))
-
-        def build(sim: Simulation) -> None:
-            for hook in hooks:
-                hook(sim)
-
-        return self.puzzle.run(action, record=record, spec=spec, on_build=build,
+        return self.puzzle.run(action, record=record, spec=spec, on_build=_chained(hooks),
                                settle=self.settle)
 
     def _no_action(self, entropy: tuple[int, ...]) -> Rollout:
