@@ -66,14 +66,22 @@ def test_fold_auccess_is_the_mean_over_the_folds_tasks_and_reads_k():
     assert mean_std([1.0, 3.0]) == (2.0, 1.0)
 
 
-def test_presets_turn_imagination_off_for_bo_and_keep_user_overrides():
-    assert phyre_agent_config("rbf", None) == {"deliberation": {"simulate": False}}
-    cfg = phyre_agent_config("causal-pik", {"deliberation": {"beta": 4.0}, "gp": {"jitter": 0.1}})
+def test_presets_imagine_by_default_and_keep_user_overrides():
+    imagine = phyre_agent_config("rbf", None)
+    assert imagine["deliberation"] == {"act_on_imagined": True}
+    assert imagine["candidates"]["local_candidates"] > 0
+    assert phyre_agent_config("rbf", None, "real-only") == {"deliberation": {"simulate": False}}
+    cfg = phyre_agent_config("causal-pik", {"deliberation": {"beta": 4.0}, "gp": {"jitter": 0.1}},
+                             "real-only")
     assert cfg == {"deliberation": {"simulate": False, "beta": 4.0}, "gp": {"jitter": 0.1}}
     assert phyre_agent_config("random", None) is None
     assert "first_max_sims" in phyre_agent_config("ssup", None)["deliberation"]
+    with pytest.raises(ValueError, match="unknown PHYRE preset 'dream'"):
+        phyre_agent_config("rbf", None, "dream")
     with pytest.raises(ValueError, match="simulate must be True or False"):
         DeliberationConfig(simulate="no")
+    with pytest.raises(ValueError, match="act_on_imagined must be True or False"):
+        DeliberationConfig(act_on_imagined=1)
 
 
 def test_plain_bo_on_phyre_never_imagines_and_counts_only_valid_attempts():

@@ -75,6 +75,9 @@ class Puzzle:
         physics: the run rules (:class:`~puzzles.physics.Physics`); default the spec's own
             (``spec.physics``), as the library's and :func:`~puzzles.load_vt_level`'s specs
             carry.
+        family: the benchmark family (:class:`~puzzles.families.base.Family`) the puzzle
+            belongs to, whose defaults (e.g. :attr:`~puzzles.families.base.Family.
+            effect_defaults`) apply to it; ``None`` for a puzzle of no family.
 
     Raises:
         TypeError: ``spec`` is not a :class:`~puzzles.spec.PuzzleSpec`.
@@ -86,12 +89,13 @@ class Puzzle:
     def __init__(self, spec: PuzzleSpec, max_time: float | None = None,
                  clock_step: float | None = None,
                  action_space: Callable[[Puzzle], ActionSpace] = ToolPlacementSpace, *,
-                 physics: Physics | None = None):
+                 physics: Physics | None = None, family: Any = None):
         self.spec = check_instance(spec, PuzzleSpec, "spec", _SPEC_HINT if isinstance(spec, str)
                                    else "")
         self.physics = with_overrides(resolve_physics(spec, physics), max_time=max_time,
                                       clock_step=clock_step)
         self._space_factory = action_space
+        self.family = family
 
     def __repr__(self) -> str:
         return f"Puzzle({self.name!r}, {self.action_space!r})"
@@ -129,7 +133,7 @@ class Puzzle:
             ValueError: ``max_time`` is not a number within the bounds (as :class:`Puzzle`).
         """
         return Puzzle(self.spec, max_time=max_time, action_space=self._space_factory,
-                      physics=self.physics)
+                      physics=self.physics, family=self.family)
 
     @cached_property
     def action_space(self) -> ActionSpace:

@@ -53,8 +53,16 @@ class CandidateConfig:
             prior samples) before every attempt after the first, instead of keeping the first
             attempt's all episode; cheap with the network's effects.
         prior: the action prior (SSUP's :class:`~puzzles.families.vt.priors.ObjectPrior` for
-            tool placements, or :class:`~puzzles.actions.UniformPrior`); an object prior on a
-            space it cannot sample falls back to the uniform one.
+            tool placements, or :class:`~puzzles.actions.UniformPrior`); on a space it cannot
+            sample, the space's own :meth:`~puzzles.actions.ActionSpace.default_prior` is used
+            (PHYRE's ball: :class:`~puzzles.families.phyre.priors.BallObjectPrior`).
+        local_candidates: before every attempt after the first, this many new candidates
+            drawn around the best imagined or real actions so far (a Gaussian of
+            ``local_scale`` in the unit encoding's continuous columns, the category kept):
+            where a solution's region is far smaller than the spacing of the Sobol points, a
+            near miss is refined instead of waiting for a lucky draw. 0: none.
+        local_scale: standard deviation of those draws, in units of the action space's range.
+        local_centres: how many of the best actions so far the local draws surround.
     """
 
     num_prior: int = 9
@@ -64,11 +72,17 @@ class CandidateConfig:
     prior_candidates: int = 250
     refresh: bool = False
     prior: ObjectPrior | UniformPrior = field(default_factory=_default_prior)
+    local_candidates: int = 0
+    local_scale: float = 0.02
+    local_centres: int = 5
 
     def __post_init__(self) -> None:
         for name in ("num_prior", "prior_samples", "num_candidates"):
             check_int(f"CandidateConfig.{name}", getattr(self, name))
         check_int("CandidateConfig.prior_candidates", self.prior_candidates, low=0)
+        check_int("CandidateConfig.local_candidates", self.local_candidates, low=0)
+        check_int("CandidateConfig.local_centres", self.local_centres)
+        check_real("CandidateConfig.local_scale", self.local_scale, strict=True)
         check_real("CandidateConfig.snap", self.snap)
 
 
@@ -90,10 +104,14 @@ class DeliberationConfig:
         act_threshold: stop the rounds as soon as a simulated mean score reaches this (0.99:
             "solved in every simulation"); ``inf`` never stops early.
         beta: UCB exploration weight, ``mean + sqrt(beta) * std`` (BoTorch's convention).
-        simulate: imagine at all. ``False`` is plain Bayesian optimisation on real outcomes
-            (PHYRE's protocol): no prior actions are scored, the first attempt is a uniformly
-            random candidate and each later one the untried candidate of highest UCB; the
-            other fields but ``beta`` are then unused.
+        simulate: imagine at all. ``False`` is plain Bayesian optimisation on real outcomes:
+            no prior actions are scored, the first attempt is a uniformly random candidate and
+            each later one the untried candidate of highest UCB; the other fields but
+            ``beta`` are then unused.
+        act_on_imagined: every untried action already imagined (the prior's included) stays
+            eligible: an attempt's rounds start from the best of them, and one whose mean
+            imagined score reaches ``act_threshold`` is executed at once, without new rounds.
+            ``False``: an attempt executes the best of its own rounds.
     """
 
     num_top: int = 5
@@ -104,11 +122,13 @@ class DeliberationConfig:
     act_threshold: float = 0.99
     beta: float = 2.0
     simulate: bool = True
+    act_on_imagined: bool = False
 
     def __post_init__(self) -> None:
-        if not isinstance(self.simulate, bool):
-            raise ValueError(f"DeliberationConfig.simulate must be True or False, "
-                             f"got {self.simulate!r}")
+        for name in ("simulate", "act_on_imagined"):
+            if not isinstance(getattr(self, name), bool):
+                raise ValueError(f"DeliberationConfig.{name} must be True or False, "
+                                 f"got {getattr(self, name)!r}")
         for name in ("num_top", "mental_samples", "mental_rounds"):
             check_int(f"DeliberationConfig.{name}", getattr(self, name))
         first = self.first_mental_rounds
@@ -183,14 +203,17 @@ class EffectsConfig:
         noise: with ``"simulator"``, the noise of that scene (``None``: the exact simulator);
             default SSUP's scene noise with collision noise off, so that a run costs the same
             as an exact one. Unused by the network.
-        params: the effect definition (threshold, window, horizon, scale, ...).
+        params: the effect definition (threshold, window, horizon, scale, counterfactual,
+            ...): ``None``, the puzzle's family's
+            (:func:`~pik_kernel.effects.simulator.family_params`); a dict, fields set over
+            that; or a whole :class:`~pik_kernel.effects.simulator.EffectParams`.
         options: further keyword arguments of the model's factory (e.g. a learned model's
             checkpoint); ``noise`` is passed to the simulator only.
     """
 
     model: str = "learned"
     noise: NoiseParams | None = field(default_factory=_scene_noise_only)
-    params: EffectParams = field(default_factory=EffectParams)
+    params: EffectParams | dict[str, Any] | None = None
     options: dict[str, Any] = field(default_factory=dict)
 
     def factory_options(self) -> dict[str, Any]:

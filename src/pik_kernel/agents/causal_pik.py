@@ -60,7 +60,6 @@ from pik_kernel.agents.bo_config import CausalPIKConfig
 from pik_kernel.effects import CachedEffects, make_effect_model
 from pik_kernel.gp import NUMERICAL_ERRORS, fit_model, robust_retry
 from pik_kernel.kernels import PhysicsInformedKernel
-from puzzles.actions import UniformPrior
 from puzzles.noise import MentalSimulator
 from puzzles.puzzle import Puzzle
 from puzzles.rollout import Rollout
@@ -92,6 +91,7 @@ class _State:
     prior_actions: list[Any] = field(default_factory=list)
     prior_scores: list[float] = field(default_factory=list)
     tried: set[Any] = field(default_factory=set)
+    imagined: dict[Any, float] = field(default_factory=dict)  # action: latest mental score
     rows: list[tuple[Any, bool]] = field(default_factory=list)  # per row: action, real?
     cand_actions: list[Any] = field(default_factory=list)
     cand_X: Tensor | None = None
@@ -174,6 +174,7 @@ class BOAgent(BaseAgent):
         state.mental_calls += len(seeds)
         value = mental_score(state.puzzle, state.mental, action, seeds,
                              self.config.mental.counterfactual)
+        state.imagined[action] = value
         state.tick("mental", t)
         return value
 
@@ -220,12 +221,46 @@ class BOAgent(BaseAgent):
         top = self._top_by_ucb(state, keep, attempt, rng, notes) if len(state.rows) else None
         return top[0] if top else state.cand_actions[keep[int(rng.integers(len(keep)))]]
 
+    def _local_candidates(self, state: _State, rng: np.random.Generator) -> None:
+        r"""Add ``local_candidates`` legal candidates drawn around the best-scoring actions of
+        the GP's data (see :class:`~pik_kernel.agents.bo_config.CandidateConfig`)."""
+        c = self.config.candidates
+        if not c.local_candidates or not len(state.train_Y):
+            return
+        top = torch.argsort(state.train_Y[:, 0], descending=True, stable=True)[:c.local_centres]
+        centres = state.train_X[top]
+        X = centres[torch.as_tensor(rng.integers(len(centres), size=c.local_candidates))]
+        cont = state.space.cont_dims
+        noise = torch.as_tensor(rng.normal(0.0, c.local_scale, (len(X), len(cont))),
+                                dtype=X.dtype)
+        X[:, cont] = (X[:, cont] + noise).clamp(0.0, 1.0)
+        actions = state.space.decode(X)
+        keep = [i for i in np.flatnonzero(state.space.legal_mask(actions))
+                if actions[i] not in state.tried]
+        if not keep:
+            return
+        new = [actions[i] for i in keep]
+        state.cand_actions = state.cand_actions + new
+        state.cand_X = torch.cat([state.cand_X, state.space.encode(new)])
+        if state.effects is not None:
+            t = time.perf_counter()
+            state.effects.prefetch(state.cand_X[-len(new):])
+            state.tick("effects", t)
+
+    def _best_imagined(self, state: _State) -> tuple[float, Any] | None:
+        r"""The untried action of highest mental score so far (``None``: none)."""
+        untried = [(s, a) for a, s in state.imagined.items() if a not in state.tried]
+        return max(untried, key=lambda sa: sa[0]) if untried else None
+
     def _decide(self, state: _State, attempt: int, rng: np.random.Generator,
                 notes: list[str]) -> Any:
         c = self.config.deliberation
         if not c.simulate:
             return self._decide_by_ucb(state, attempt, rng, notes)
-        best: tuple[float, Any] | None = None
+        best = self._best_imagined(state) if c.act_on_imagined else None
+        if best is not None and best[0] >= c.act_threshold:
+            notes.append(f"attempt {attempt}: imagined solution {best[1]} ({best[0]:.3f})")
+            return best[1]
         simulated: set[Any] = set()
         for round_ in range(c.rounds(attempt)):
             keep = [i for i, a in enumerate(state.cand_actions)
@@ -324,9 +359,9 @@ class BOAgent(BaseAgent):
                 **c.effects.factory_options()))
         prior = c.candidates.prior
         if not prior.fits(puzzle.action_space):
-            notes.append(f"{type(prior).__name__} cannot sample {puzzle.action_space!r}; "
-                         "uniform prior")
-            prior = UniformPrior()
+            prior = puzzle.action_space.default_prior()
+            notes.append(f"{type(c.candidates.prior).__name__} cannot sample "
+                         f"{puzzle.action_space!r}; its own prior {type(prior).__name__}")
         state = _State(puzzle, space, c.mental.simulator(puzzle, seed), effects, prior,
                        torch.zeros(0, space.dim, dtype=space.dtype),
                        torch.zeros(0, 1, dtype=space.dtype), seed=seed)
@@ -356,6 +391,8 @@ class _Deliberation:
         cc = self.agent.config.candidates
         if cc.refresh and attempt > 1:  # fresh Sobol points further along the same sequence
             self.agent._new_candidates(s, s.seed, self.rng, skip=(attempt - 1) * cc.num_candidates)
+        if attempt > 1:
+            self.agent._local_candidates(s, self.rng)
         action = self.agent._decide(s, attempt, self.rng, self.notes)
         self.notes.append(f"attempt {attempt}: " + ", ".join(
             f"{k} {v:.3f} s" for k, v in s.timings.items()))

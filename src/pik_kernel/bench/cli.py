@@ -194,6 +194,9 @@ def phyre(
     seed: Annotated[int, typer.Option(help="Seed of run 0; run r uses seed + r.")] = 0,
     config: Annotated[str | None, typer.Option(
         help="Agent config overrides (JSON or @file.json), over the PHYRE preset.")] = None,
+    preset: Annotated[str, typer.Option(
+        help="The agents' PHYRE settings: imagine (the paper's loop) or real-only (BO on "
+             "real outcomes alone).")] = "imagine",
     label: Annotated[str | None, typer.Option(help="The agent's name in the results.")] = None,
     ray_address: Annotated[str | None, typer.Option(help="Ray cluster address.")] = None,
     progress: Annotated[bool, typer.Option(help="Show a progress bar.")] = True,
@@ -205,9 +208,10 @@ def phyre(
     r"""Run an agent on PHYRE-1B's BALL tier: the test tasks of the chosen folds, 100
     attempts, then AUCCESS per fold (at 100 and at 10 attempts). Resumable like ``vt``.
 
-    BO agents run without mental simulation here (PHYRE's protocol: real attempts only);
-    ``--config`` sets anything else. ``--backend real`` runs the attempts in the genuine PHYRE
-    (agents still imagine on our engine)."""
+    The BO agents imagine as the paper's Algorithm 1 does (``--preset imagine``; imagined
+    rollouts are not attempts) or not at all (``--preset real-only``); ``--config`` sets
+    anything else. ``--backend real`` runs the attempts in the genuine PHYRE (agents still
+    imagine on our engine)."""
     from pik_kernel.bench.phyre import PhyreProtocol, phyre_agent_config
     from pik_kernel.bench.registry import parse_config
 
@@ -221,7 +225,7 @@ def phyre(
         if backend == "real":
             _check_real_phyre()
         out = out or Path("results") / f"{family}-{setup}-{name}.jsonl"
-        overrides = phyre_agent_config(agent, parse_config(config))
+        overrides = phyre_agent_config(agent, parse_config(config), preset)
         with warnings.catch_warnings():
             warnings.showwarning = _show_warning
             records = run_benchmark(agent, protocol.all_tasks(), runs, out,

@@ -8,9 +8,11 @@ of each fold, ``runs`` seeds each. A task in the test set of several folds is ru
 counts in each of them (the agents here learn nothing across tasks, so its outcome does not
 depend on the fold; a per-fold learned model is the exception and is labelled per fold).
 
-BO agents on PHYRE do not imagine (:attr:`~pik_kernel.agents.bo_config.DeliberationConfig.
-simulate` is off): PHYRE's protocol is 100 real attempts, and the paper's PHYRE figures are
-those of Bayesian optimisation on them.
+The agents' PHYRE settings are presets (:data:`PRESETS`). ``"imagine"`` (the default) is the
+paper's Algorithm 1, the same loop as on Virtual Tools: the BO agents warm up on prior actions
+scored in imagination (not attempts), simulate the best UCB candidates before each attempt, and
+only valid real attempts count. ``"real-only"`` is Bayesian optimisation on real outcomes alone
+(no imagination), the protocol of the runs archived before imagination was on.
 """
 
 from __future__ import annotations
@@ -89,13 +91,32 @@ SSUP_PHYRE = {"deliberation": {"first_max_sims": 20, "max_sims_per_attempt": 5}}
 first attempt and 5 before each later one (Virtual Tools: 273 and 20). With 100 attempts of
 1000-step noisy rollouts, VT's budget is about 400 s of CPU per episode here."""
 
+BO_IMAGINE = {"deliberation": {"act_on_imagined": True},
+              "candidates": {"local_candidates": 50}}
+r"""The BO agents' PHYRE loop (preset ``"imagine"``): the defaults' imagination, with every
+imagined solution eligible to act on and 50 new candidates around the best actions so far
+before each attempt (a solution's region in PHYRE is far smaller than the spacing of the
+Sobol candidates)."""
 
-def phyre_agent_config(agent: str, overrides: Mapping[str, Any] | None) -> dict[str, Any] | None:
-    r"""The agent's config overrides on PHYRE: BO agents act without mental simulation and
-    SSUP simulates less (:data:`SSUP_PHYRE`), under whatever the user sets (``overrides``
-    win)."""
-    base: dict[str, Any] = ({"deliberation": {"simulate": False}} if agent in BO_AGENTS
-                            else dict(SSUP_PHYRE) if agent == "ssup" else {})
+PRESETS: dict[str, dict[str, Mapping[str, Any]]] = {
+    "imagine": {**dict.fromkeys(BO_AGENTS, BO_IMAGINE), "ssup": SSUP_PHYRE},
+    "real-only": {**dict.fromkeys(BO_AGENTS, {"deliberation": {"simulate": False}}),
+                  "ssup": SSUP_PHYRE},
+}
+"""The agents' PHYRE settings by preset name: ``{preset: {agent: config overrides}}``."""
+
+
+def phyre_agent_config(agent: str, overrides: Mapping[str, Any] | None,
+                       preset: str = "imagine") -> dict[str, Any] | None:
+    r"""The agent's config overrides on PHYRE: the preset's (:data:`PRESETS`), under whatever
+    the user sets (``overrides`` win).
+
+    Raises:
+        ValueError: an unknown preset (names the presets).
+    """
+    if preset not in PRESETS:
+        raise ValueError(f"unknown PHYRE preset {preset!r}; presets are {list(PRESETS)}")
+    base = {k: dict(v) for k, v in PRESETS[preset].get(agent, {}).items()}
     for key, value in (overrides or {}).items():
         if isinstance(value, Mapping) and isinstance(base.get(key), Mapping):
             base[key] = {**base[key], **value}

@@ -37,7 +37,8 @@ _EXPORTS = {
     **dict.fromkeys(("EFFECT_MODELS", "make_effect_model"), "registry"),
     **dict.fromkeys(("NetworkEffects", "effects_from_tracks"), "network"),
     **dict.fromkeys(("STATES", "EffectParams", "SimulatorEffects",
-                     "effects_from_rollout", "event_step", "placed_index", "scaled_effects"),
+                     "baseline_centres", "baseline_change", "effects_from_rollout", "event_step",
+                     "family_params", "placed_index", "scaled_effects"),
                     "simulator"),
 }
 

@@ -27,14 +27,19 @@ from pik_kernel.dynamics.network import UNIT, DynamicsNetwork
 from pik_kernel.dynamics.scene import SceneBank, ToolShape, puzzle_scene, tool_shape
 from pik_kernel.dynamics.weights import load_network
 from pik_kernel.effects.protocol import freeze_module
-from pik_kernel.effects.simulator import EffectParams, model_inputs, scaled_effects
+from pik_kernel.effects.simulator import (
+    EffectParams,
+    baseline_centres,
+    model_inputs,
+    scaled_effects,
+)
 from puzzles import Puzzle
 
 __all__ = ["NetworkEffects", "effects_from_tracks"]
 
 
 def effects_from_tracks(objects: Tensor, tool: Tensor, step: float, params: EffectParams,
-                        angles: Tensor | None = None) -> Tensor:
+                        angles: Tensor | None = None, baseline: Tensor | None = None) -> Tensor:
     r"""Scaled effects from box-centre tracks, as :func:`~pik_kernel.effects.simulator.
     scaled_effects` computes them from a rollout.
 
@@ -44,6 +49,8 @@ def effects_from_tracks(objects: Tensor, tool: Tensor, step: float, params: Effe
         step: seconds between steps.
         params: the effect definition.
         angles: ``B x T x D`` angles, needed for ``params.state == "velocity+spin"``.
+        baseline: ``T x D x 2`` box centres of the no-action rollout at the same steps,
+            needed for ``params.counterfactual`` (displacements relative to its own).
 
     Returns:
         ``B x D x s`` effects, divided by ``params.scale`` (and a spin by ``spin_scale``).
@@ -62,6 +69,12 @@ def effects_from_tracks(objects: Tensor, tool: Tensor, step: float, params: Effe
     t1 = (t0 + int(round(p.window / step))).clamp(max=T - 1)
     rows = torch.arange(B)
     change = objects[rows, t1] - objects[rows, t0]  # B x D x 2
+    if p.counterfactual:
+        if baseline is None:
+            raise ValueError("counterfactual effects need the no-action tracks (baseline)")
+        # The window's nominal end (the no-action world goes on past a clamped index).
+        end = (t0 + int(round(p.window / step))).clamp(max=baseline.shape[0] - 1)
+        change = change - (baseline[end] - baseline[t0])
     moved = change.norm(dim=-1) >= p.min_change
     out = torch.where(moved[..., None], change / p.window, torch.zeros_like(change)) / p.scale
     if p.state == "velocity+spin":
@@ -140,8 +153,16 @@ class NetworkEffects(nn.Module):
                                              zip(scene.points, scene.pads)]) + scene.centre,
                                    dtype=torch.float64)  # D x 2 box centres at t = 0
         self._shapes: dict[tuple, tuple[ToolShape, np.ndarray]] = {}
+        self._baseline = self._baseline_tracks(steps + 1) if self.params.counterfactual else None
         self.predictions = 0
         self.differentiable = self._point_encoding()
+
+    def _baseline_tracks(self, T: int) -> Tensor:
+        r"""``T x D x 2`` box centres of the puzzle's no-action rollout at the network's steps:
+        the counterfactual of counterfactual effects. The network predicts an action's
+        tracks; the world without the action is the simulator's own (one exact run)."""
+        times = np.arange(T) * self.step
+        return torch.from_numpy(baseline_centres(self.puzzle.baseline, self.objects, times))
 
     def _point_encoding(self) -> bool:
         r"""Whether the first two continuous columns are the placement point, linear in the
@@ -225,12 +246,14 @@ class NetworkEffects(nn.Module):
             obj, tool, ang = self.trajectories([actions[i] for i in idx],
                                                None if xy is None else xy[idx])
             out = out.index_put((torch.as_tensor(idx),),
-                                effects_from_tracks(obj, tool, self.step, self.params, ang))
+                                effects_from_tracks(obj, tool, self.step, self.params, ang,
+                                                    self._baseline))
         return out
 
     def effects_of_rollout(self, rollout: Any) -> Tensor:
         r"""The ``D x s`` scaled effects of a real rollout (float64), by the same definition."""
-        return torch.from_numpy(scaled_effects(rollout, self.objects, self.params))
+        baseline = self.puzzle.baseline if self.params.counterfactual else None
+        return torch.from_numpy(scaled_effects(rollout, self.objects, self.params, baseline))
 
     def forward(self, X: Tensor) -> Tensor:
         r"""Effects of encoded actions.

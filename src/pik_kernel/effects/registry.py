@@ -23,12 +23,12 @@ Registered:
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from typing import Any
 
 from pik_kernel.action_space import TensorActionSpace
 from pik_kernel.effects.protocol import RolloutEffects
-from pik_kernel.effects.simulator import EffectParams, SimulatorEffects
+from pik_kernel.effects.simulator import EffectParams, SimulatorEffects, family_params
 from puzzles import Puzzle
 
 __all__ = ["EFFECT_MODELS", "make_effect_model"]
@@ -46,7 +46,7 @@ EFFECT_MODELS: dict[str, EffectFactory] = {"learned": _network, "simulator": Sim
 
 
 def make_effect_model(name: str, puzzle: Puzzle, space: TensorActionSpace,
-                      params: EffectParams | None = None, seed: int = 0,
+                      params: EffectParams | Mapping[str, Any] | None = None, seed: int = 0,
                       **options: Any) -> RolloutEffects:
     r"""Build the effect model registered as ``name`` (uncached).
 
@@ -54,7 +54,9 @@ def make_effect_model(name: str, puzzle: Puzzle, space: TensorActionSpace,
         name: A key of :data:`EFFECT_MODELS`.
         puzzle: The puzzle.
         space: Its action space (decodes ``batch_shape x n x d`` rows into actions).
-        params: The effect definition (default :class:`EffectParams`).
+        params: The effect definition: ``None``, the puzzle's family's; a mapping, fields set
+            over that; or a whole ``EffectParams``
+            (:func:`~pik_kernel.effects.simulator.family_params`).
         seed: The episode seed (e.g. the simulator's fixed noisy scene).
         **options: The model's own options (``"learned"``: ``weights``, ``chunk``;
             ``"simulator"``: ``noise``, ``max_time``, ``n_jobs``, ``parallel_min``).
@@ -70,5 +72,5 @@ def make_effect_model(name: str, puzzle: Puzzle, space: TensorActionSpace,
     if factory is None:
         known = ", ".join(sorted(EFFECT_MODELS))
         raise ValueError(f"unknown effect model {name!r}; known: {known}")
-    return factory(puzzle, space, params=params if params is not None else EffectParams(),
+    return factory(puzzle, space, params=family_params(puzzle, params),
                    seed=seed, **options)

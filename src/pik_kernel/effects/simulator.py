@@ -18,6 +18,17 @@ state then stands for the rest of the window), and ``e_O = 0`` when the displace
 ``horizon`` seconds are searched for the event (so that a short simulation of
 ``horizon + window`` seconds yields the same effects as the full rollout).
 
+**Counterfactual effects** (:attr:`EffectParams.counterfactual`, the paper's "counterfactual
+baseline where no action object is placed"): the displacement is taken relative to the
+no-action rollout ``b`` over the same window,
+
+    e_O = ([c_O(t_1) - c_O(t_0)] - [b_O(t_1) - b_O(t_0)]) / window,
+
+so an object that moves the same whether or not the action is taken has no effect, and actions
+that change nothing cluster at zero. ``b`` is the same world's no-action rollout: the exact one
+for the exact simulator and a real rollout, the same noisy scene's for the noisy one (the
+learned model predicts the action's tracks and takes the simulator's exact no-action run).
+
 Which state's change is taken is :attr:`EffectParams.state` (the keys of :data:`STATES`):
 
 * ``"velocity"`` (default, the paper's): ``e_O`` above, ``s = 2``;
@@ -39,7 +50,7 @@ The placed body is found in a rollout by the name its physics gives it
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -50,8 +61,9 @@ from torch import Tensor
 from pik_kernel.action_space import TensorActionSpace
 from puzzles import Action, Puzzle, Rollout
 
-__all__ = ["STATES", "EffectParams", "SimulatorEffects", "effects_from_rollout",
-           "event_step", "placed_index", "scaled_effects"]
+__all__ = ["STATES", "EffectParams", "SimulatorEffects", "baseline_centres", "baseline_change",
+           "effects_from_rollout", "event_step", "family_params", "placed_index",
+           "scaled_effects"]
 
 
 STATES: dict[str, int] = {"velocity": 2, "velocity+spin": 3}
@@ -81,6 +93,8 @@ class EffectParams:
             turns at about 3 rad/s, so both parts are of order one.
         min_rotation: With ``"velocity+spin"``, turns over the window below this (rad) count
             as no spin (the translational part keeps its own ``min_change``).
+        counterfactual: Take each displacement relative to the no-action rollout's over the
+            same window (see the module docstring).
     """
 
     threshold: float = 100.0
@@ -92,6 +106,7 @@ class EffectParams:
     state: str = "velocity"
     spin_scale: float = 3.0
     min_rotation: float = 0.1
+    counterfactual: bool = False
 
     def __post_init__(self) -> None:
         if self.window <= 0 or self.scale <= 0 or self.spin_scale <= 0:
@@ -103,6 +118,9 @@ class EffectParams:
         if self.state not in STATES:
             raise ValueError(f"EffectParams.state must be one of {', '.join(STATES)}, "
                              f"got {self.state!r}")
+        if not isinstance(self.counterfactual, bool):
+            raise ValueError(f"EffectParams.counterfactual must be True or False, "
+                             f"got {self.counterfactual!r}")
 
     @property
     def effect_dim(self) -> int:
@@ -113,6 +131,31 @@ class EffectParams:
     def sim_time(self) -> float | None:
         r"""Seconds a simulation needs to find the event and its effects (``horizon + window``)."""
         return None if self.horizon is None else self.horizon + self.window
+
+
+def family_params(puzzle: Puzzle, changes: EffectParams | Mapping[str, Any] | None = None
+                  ) -> EffectParams:
+    r"""The effect definition for ``puzzle``: :class:`EffectParams` with its family's
+    :attr:`~puzzles.families.base.Family.effect_defaults` (the class's defaults for a puzzle
+    of no family), then ``changes``.
+
+    Args:
+        puzzle: the puzzle.
+        changes: ``None`` (the family's definition), a mapping of fields to set over it, or a
+            whole :class:`EffectParams` (returned as it is).
+
+    Raises:
+        ValueError: a name that is not a field (names the family or the field).
+    """
+    if isinstance(changes, EffectParams):
+        return changes
+    family = getattr(puzzle, "family", None)
+    fields = {**(getattr(family, "effect_defaults", None) or {}), **(changes or {})}
+    try:
+        return EffectParams(**fields)
+    except TypeError as err:
+        where = f"family {family.name!r}" if family is not None else "effect params"
+        raise ValueError(f"{where}: {fields} are not all EffectParams fields ({err})") from None
 
 
 def _centres(rollout: Rollout, use_box_centres: bool) -> np.ndarray:
@@ -170,7 +213,8 @@ def event_step(rollout: Rollout, object_names: Sequence[str], threshold: float =
 def effects_from_rollout(rollout: Rollout, object_names: Sequence[str], threshold: float = 100.0,
                          window: float = 2.0, min_change: float = 10.0,
                          use_box_centres: bool = True, horizon: float | None = None,
-                         state: str = "velocity", min_rotation: float = 0.1) -> np.ndarray:
+                         state: str = "velocity", min_rotation: float = 0.1,
+                         baseline: Rollout | None = None) -> np.ndarray:
     r"""The causal effects of an action on each dynamic object, from its rollout.
 
     Args:
@@ -183,6 +227,8 @@ def effects_from_rollout(rollout: Rollout, object_names: Sequence[str], threshol
         horizon: See :func:`event_step`.
         state: A key of :data:`STATES` (see :class:`EffectParams`).
         min_rotation: With ``"velocity+spin"``, turns (rad) below this give a zero spin.
+        baseline: The same world's no-action rollout: displacements are then taken relative
+            to its own over the same window (counterfactual effects; ``None``: absolute).
 
     Returns:
         A ``D x s`` array of effects (``s = STATES[state]``): px/s, then rad/s (unscaled).
@@ -192,10 +238,16 @@ def effects_from_rollout(rollout: Rollout, object_names: Sequence[str], threshol
     if not rollout.legal or placed_index(rollout) is None or len(rollout.times) == 0 or D == 0:
         return out
     t0 = event_step(rollout, object_names, threshold, use_box_centres, horizon)
-    t1 = min(t0 + int(round(window / _step_seconds(rollout))), len(rollout.times) - 1)
+    span = int(round(window / _step_seconds(rollout)))
+    t1 = min(t0 + span, len(rollout.times) - 1)
     idx = [rollout.index(n) for n in object_names]
     c = _centres(rollout, use_box_centres)[:, idx]
     change = c[t1] - c[t0]  # D x 2
+    if baseline is not None:
+        # The window's nominal end: where a solved run stopped early, the world without the
+        # action goes on moving.
+        at = rollout.times[t0] + np.array([0.0, span * _step_seconds(rollout)])
+        change = change - baseline_change(baseline, object_names, at, use_box_centres)
     moved = np.linalg.norm(change, axis=-1) >= min_change
     out[moved, :2] = change[moved] / window
     if state == "velocity+spin":
@@ -205,8 +257,34 @@ def effects_from_rollout(rollout: Rollout, object_names: Sequence[str], threshol
     return out
 
 
+def baseline_change(baseline: Rollout, object_names: Sequence[str], times: np.ndarray,
+                    use_box_centres: bool = True) -> np.ndarray:
+    r"""``D x 2`` displacement of the objects in a no-action rollout between two times.
+
+    Args:
+        baseline: The no-action rollout (recorded).
+        object_names: The ``D`` dynamic objects.
+        times: ``[t_0, t_1]`` seconds; each is read at the baseline's nearest recorded step,
+            clamped to its last one (a run that stopped early stands still after it).
+        use_box_centres: Box centres (True) or body positions.
+    """
+    c = baseline_centres(baseline, object_names, np.asarray(times, float), use_box_centres)
+    return c[1] - c[0]
+
+
+def baseline_centres(baseline: Rollout, object_names: Sequence[str], times: np.ndarray,
+                     use_box_centres: bool = True) -> np.ndarray:
+    r"""``len(times) x D x 2`` object centres of a no-action rollout at the given seconds
+    (nearest recorded step, clamped to the last)."""
+    step = _step_seconds(baseline)
+    at = np.clip(np.rint(np.asarray(times, float) / step).astype(int), 0,
+                 len(baseline.times) - 1)
+    idx = [baseline.index(n) for n in object_names]
+    return _centres(baseline, use_box_centres)[at][:, idx]
+
+
 def scaled_effects(rollout: Rollout, object_names: Sequence[str],
-                   params: EffectParams) -> np.ndarray:
+                   params: EffectParams, baseline: Rollout | None = None) -> np.ndarray:
     r"""The effects of :func:`effects_from_rollout` under ``params``, scaled for the kernel.
 
     Args:
@@ -214,13 +292,18 @@ def scaled_effects(rollout: Rollout, object_names: Sequence[str],
         object_names: The ``D`` dynamic objects.
         params: The effect definition; velocities are divided by ``params.scale``, a spin by
             ``params.spin_scale``.
+        baseline: The no-action rollout of the same world, required (and only used) when
+            ``params.counterfactual``.
 
     Returns:
         A ``D x s`` array, ``s = params.effect_dim``.
     """
     p = params
+    if p.counterfactual and baseline is None:
+        raise ValueError("counterfactual effects need the no-action rollout (baseline)")
     e = effects_from_rollout(rollout, object_names, p.threshold, p.window, p.min_change,
-                             p.use_box_centres, p.horizon, p.state, p.min_rotation)
+                             p.use_box_centres, p.horizon, p.state, p.min_rotation,
+                             baseline if p.counterfactual else None)
     if p.state == "velocity":
         return e / p.scale
     return e / np.array([p.scale, p.scale] + [p.spin_scale] * (p.effect_dim - 2))
@@ -231,13 +314,13 @@ def scaled_effects(rollout: Rollout, object_names: Sequence[str],
 def model_inputs(puzzle: Puzzle, space: TensorActionSpace | None,
                  params: EffectParams | None) -> tuple[TensorActionSpace, EffectParams, list[str]]:
     r"""What every effect model of a puzzle starts from: its action space (default the
-    puzzle's), the effect definition (default :class:`EffectParams`) and the ``D`` dynamic
-    objects (at least one, or a ``ValueError`` naming the puzzle)."""
+    puzzle's), the effect definition (default its family's, :func:`family_params`) and the
+    ``D`` dynamic objects (at least one, or a ``ValueError`` naming the puzzle)."""
     objects = list(puzzle.dynamic_objects())
     if not objects:
         raise ValueError(f"puzzle {puzzle.name!r} has no dynamic objects")
     return (space if space is not None else TensorActionSpace(puzzle),
-            params if params is not None else EffectParams(), objects)
+            params if params is not None else family_params(puzzle), objects)
 
 
 def _simulate_chunk(model: SimulatorEffects, actions: list[Action]) -> np.ndarray:
@@ -314,8 +397,17 @@ class SimulatorEffects:
         return (f"SimulatorEffects({self.puzzle.name!r}, {kind}, D={self.num_objects}, "
                 f"s={self.effect_dim}, max_time={self.max_time:g})")
 
-    def _effects(self, rollout: Rollout) -> np.ndarray:
-        return scaled_effects(rollout, self.objects, self.params)
+    def _effects(self, rollout: Rollout, real: bool = False) -> np.ndarray:
+        return scaled_effects(rollout, self.objects, self.params, self._baseline(real))
+
+    def _baseline(self, real: bool) -> Rollout | None:
+        r"""The no-action rollout effects are measured against (counterfactual effects only):
+        the real puzzle's for a real rollout, else the simulated world's."""
+        if not self.params.counterfactual:
+            return None
+        if real:
+            return self.puzzle.baseline
+        return self._mental.baseline(0) if self._mental is not None else self.short.baseline
 
     def simulate(self, action: Action) -> Rollout:
         r"""The short (``max_time``) rollout the model computes effects from."""
@@ -359,7 +451,7 @@ class SimulatorEffects:
             rollout: A rollout in the real puzzle (any length; the event is searched within
                 ``params.horizon`` as for simulated actions).
         """
-        return torch.from_numpy(self._effects(rollout))
+        return torch.from_numpy(self._effects(rollout, real=True))
 
     def __call__(self, X: Tensor) -> Tensor:
         r"""Effects of encoded actions (every row simulated; see the class caveat).

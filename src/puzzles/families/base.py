@@ -10,7 +10,8 @@ tool snaps onto a surface) lives in its folder; the engine (:mod:`puzzles.world`
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
+from types import MappingProxyType
 from typing import Any
 
 from puzzles.actions import ActionSpace, ToolPlacementSpace
@@ -38,6 +39,10 @@ class Family(ABC):
         splits: the split names, the evaluation one first (VT: ``("test", "train")``).
         physics: the run rules of the family's puzzles (:class:`~puzzles.physics.Physics`).
         action_space: the class of its puzzles' action space (default: tool placements).
+        effect_defaults: how causal effects are measured in this family's puzzles, as plain
+            numbers in its own units: fields of ``pik_kernel``'s ``EffectParams`` (e.g.
+            ``{"counterfactual": True, "threshold": 43.0}``) over that class's defaults, which
+            are Virtual Tools' (600 px scenes). Empty: those defaults.
     """
 
     name: str
@@ -46,6 +51,7 @@ class Family(ABC):
     splits: tuple[str, ...]
     physics: Physics
     action_space: Callable[[Puzzle], ActionSpace] = ToolPlacementSpace
+    effect_defaults: Mapping[str, Any] = MappingProxyType({})
 
     def __repr__(self) -> str:
         return f"<family {self.name!r}: {self.description}>"
@@ -76,7 +82,8 @@ class Family(ABC):
     def puzzle_from_spec(self, spec: PuzzleSpec) -> Puzzle:
         r"""A puzzle of this family from a spec (a puzzle file of the family's kind): the
         family's action space, and the spec's own physics or else the family's."""
-        return Puzzle(spec, action_space=self.action_space, physics=spec.physics or self.physics)
+        return Puzzle(spec, action_space=self.action_space, physics=spec.physics or self.physics,
+                      family=self)
 
     def has_puzzle(self, name: str) -> bool:
         r"""Whether :meth:`load_puzzle` knows ``name``."""

@@ -17,15 +17,19 @@ family's splits are the folds: ``"cross:K:test"``, ``"cross:K:train"``, ``"cross
 
 from __future__ import annotations
 
+from types import MappingProxyType
+
 from puzzles.families.base import Family, UnknownPuzzleError
 from puzzles.families.phyre import tasks
 from puzzles.families.phyre.actions import BallAction, BallSpace
-from puzzles.families.phyre.physics import PHYRE_PHYSICS
+from puzzles.families.phyre.physics import PHYRE_PHYSICS, SCENE_SIZE
 from puzzles.puzzle import Puzzle
 
 __all__ = ["FAMILY", "PHYRE_PHYSICS", "BallAction", "BallSpace", "PhyreFamily"]
 
 MAX_ATTEMPTS = 100
+
+_PER_VT_PX = SCENE_SIZE / 600  # PHYRE's 256 px scene against Virtual Tools' 600 px
 
 
 class PhyreFamily(Family):
@@ -37,6 +41,14 @@ class PhyreFamily(Family):
     splits = ("cross:0:test", *tasks.split_names()[1:])
     physics = PHYRE_PHYSICS
     action_space = BallSpace
+    effect_defaults = MappingProxyType({
+        "counterfactual": True, "threshold": 100 * _PER_VT_PX, "scale": 100 * _PER_VT_PX,
+        "min_change": 2.0})
+    r"""Counterfactual effects (each object's motion relative to its no-action motion: in
+    many tasks the objects move whatever the ball does), the event distance and the
+    velocity scale of Virtual Tools' definition in PHYRE's pixels, and 2 px as the least
+    displacement that counts (``benchmarks/phyre_effects.py`` measures how many candidates
+    have an effect under each choice, on a training fold)."""
 
     def split_names(self, split: str) -> list[str]:
         return tasks.split_tasks(split)

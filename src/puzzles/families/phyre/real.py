@@ -115,8 +115,8 @@ class RealPhyrePuzzle(Puzzle):
 
     def __init__(self, spec: PuzzleSpec, *, physics: Physics,
                  action_space: Callable[[Puzzle], Any] = BallSpace,
-                 real: RealPhyre | None = None):
-        super().__init__(spec, action_space=action_space, physics=physics)
+                 real: RealPhyre | None = None, family: Any = None):
+        super().__init__(spec, action_space=action_space, physics=physics, family=family)
         self.task_id = task_id(spec)
         self._real = real
 
@@ -143,7 +143,7 @@ class RealPhyrePuzzle(Puzzle):
         r"""Our engine's puzzle with another time limit (imagination only: PHYRE's runs are
         1000 steps)."""
         return Puzzle(self.spec, max_time=max_time, action_space=self._space_factory,
-                      physics=self.physics)
+                      physics=self.physics, family=self.family)
 
     def run(self, action: Any = None, record: bool = True, spec: PuzzleSpec | None = None,
             on_build: Callable[[Simulation], None] | None = None,
@@ -194,7 +194,7 @@ class RealPhyreFamily(PhyreFamily):
             raise UnknownPuzzleError(f"{spec.name!r} is no PHYRE task: the real PHYRE runs its "
                                      "own BALL tasks only (names TTTTT:NNN)") from None
         return RealPhyrePuzzle(spec, physics=spec.physics or self.physics,
-                               action_space=self.action_space)
+                               action_space=self.action_space, family=self)
 
 
 FAMILY = RealPhyreFamily()

@@ -34,12 +34,14 @@ class VTFamily(Family):
 
     def load_puzzle(self, name: str) -> Puzzle:
         try:
-            return library.load_puzzle(name)
+            puzzle = library.load_puzzle(name)
         except KeyError:
             raise UnknownPuzzleError(
                 f"no Virtual Tools puzzle named {name!r}; original levels are: "
                 f"{', '.join(library.ORIGINAL_LEVELS)} (see `puzzles list --set variations` "
                 "for the variations)") from None
+        puzzle.family = self
+        return puzzle
 
 
 FAMILY = VTFamily()

@@ -1,0 +1,111 @@
+"""Counterfactual effects (motion relative to the no-action rollout), the family's effect
+definition, and the PHYRE loop's knobs (imagined solutions acted on, local candidates)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import torch
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from hypothesis.extra.numpy import arrays
+
+from pik_kernel.agents.bo_config import CandidateConfig, CausalPIKConfig, DeliberationConfig
+from pik_kernel.agents.causal_pik import oracle_causal_pik
+from pik_kernel.effects import EffectParams, SimulatorEffects, family_params, scaled_effects
+from pik_kernel.effects.network import effects_from_tracks
+from pik_kernel.episode import run_episode
+from puzzles import Rollout, Status
+from puzzles.families import get_family
+
+PHYRE = get_family("phyre")
+TASK = "00004:063"  # its objects move whether or not the ball touches them
+
+
+def _fake(c: np.ndarray, placed: bool = True) -> Rollout:
+    T, n, _ = c.shape
+    names = [f"o{i}" for i in range(n - 1)] + (["PLACED"] if placed else [])
+    c = c if placed else c[:, :-1]
+    return Rollout(None, Status.UNSOLVED, names=names, times=np.arange(T) * 0.1, positions=c,
+                   angles=np.zeros(c.shape[:2]), velocities=np.zeros_like(c),
+                   boxes=np.concatenate([c - 5.0, c + 5.0], -1),
+                   placed="PLACED" if placed else None)
+
+
+@settings(max_examples=60, deadline=None)
+@given(arrays(np.float64, (61, 3, 2), elements=st.floats(0, 600).map(lambda v: v * (v >= 1e-6))),
+       arrays(np.float64, (61, 3, 2), elements=st.floats(0, 600)), st.floats(20, 300),
+       st.floats(0, 20))
+def test_counterfactual_tracks_are_the_rollout_definition(c, b, threshold, min_change):
+    params = EffectParams(threshold=threshold, min_change=min_change, counterfactual=True)
+    expected = scaled_effects(_fake(c), ["o0", "o1"], params, baseline=_fake(b, placed=False))
+    got = effects_from_tracks(torch.tensor(c[None, :, :2]), torch.tensor(c[None, :, 2]), 0.1,
+                              params, baseline=torch.tensor(b[:, :2]))[0].numpy()
+    np.testing.assert_allclose(got, expected, atol=1e-9)
+
+
+def test_a_world_that_moves_alike_with_and_without_the_action_has_no_effect():
+    c = np.cumsum(np.ones((61, 3, 2)), axis=0)  # everything drifts 1 px per step
+    params = EffectParams(counterfactual=True, min_change=1.0)
+    assert np.any(scaled_effects(_fake(c), ["o0", "o1"], EffectParams(min_change=1.0)) != 0)
+    np.testing.assert_array_equal(
+        scaled_effects(_fake(c), ["o0", "o1"], params, baseline=_fake(c, placed=False)), 0.0)
+    with pytest.raises(ValueError, match="need the no-action rollout"):
+        scaled_effects(_fake(c), ["o0"], params)
+
+
+def test_phyre_effects_are_counterfactual_and_vt_keep_the_class_defaults():
+    phyre, vt = PHYRE.load_puzzle(TASK), get_family("vt").load_puzzle("Basic")
+    p = family_params(phyre)
+    assert p.counterfactual and p.threshold == pytest.approx(100 * 256 / 600)
+    assert family_params(vt) == EffectParams()
+    assert family_params(phyre, {"min_change": 5.0}).min_change == 5.0
+    assert family_params(phyre, {"min_change": 5.0}).counterfactual
+    assert family_params(phyre, EffectParams()) == EffectParams()
+    assert family_params(phyre.with_time_limit(6.0)).counterfactual  # the family is kept
+    with pytest.raises(ValueError, match="family 'phyre'.*not all EffectParams fields"):
+        family_params(phyre, {"treshold": 1.0})
+
+
+def test_counterfactual_effects_separate_actions_that_change_nothing():
+    puzzle = PHYRE.load_puzzle(TASK)
+    rng = np.random.default_rng(0)
+    actions = [puzzle.action_space.sample_legal(rng) for _ in range(40)]
+    absolute = SimulatorEffects(puzzle, params=EffectParams()).effects_of(actions)
+    counter = SimulatorEffects(puzzle).effects_of(actions)  # the family's definition
+    moved = lambda e: (np.abs(e).sum(axis=(1, 2)) > 0).mean()  # noqa: E731
+    assert moved(absolute) > 0.9  # the objects move whatever the ball does
+    assert moved(counter) < moved(absolute)
+    # A real rollout is measured against the real no-action rollout.
+    model = SimulatorEffects(puzzle)
+    real = model.effects_of_rollout(puzzle.run(actions[0])).numpy()
+    np.testing.assert_allclose(real, model.effects_of([actions[0]])[0], atol=1e-9)
+
+
+def test_an_imagined_solution_is_executed_at_once():
+    puzzle = PHYRE.load_puzzle("00008:029")
+    cfg = CausalPIKConfig(deliberation=DeliberationConfig(act_on_imagined=True),
+                          candidates=CandidateConfig(num_candidates=32, prior_candidates=32,
+                                                     local_candidates=16))
+    ep = run_episode(oracle_causal_pik(cfg), puzzle, max_attempts=3, seed=0)
+    assert any("own prior BallObjectPrior" in n for n in ep.notes)
+    imagined = [n for n in ep.notes if "imagined solution" in n]
+    assert imagined and imagined[0].startswith("attempt 1:")
+
+
+def test_local_candidates_are_legal_untried_and_near_the_best_actions():
+    puzzle = PHYRE.load_puzzle(TASK)
+    cfg = CausalPIKConfig(candidates=CandidateConfig(num_candidates=16, prior_candidates=0,
+                                                     local_candidates=20, local_scale=0.01))
+    agent = oracle_causal_pik(cfg)
+    with agent.context(0):
+        episode = agent.begin(puzzle, 0, [])
+        s = episode.state
+        before = len(s.cand_actions)
+        agent._local_candidates(s, np.random.default_rng(1))
+        new = s.cand_actions[before:]
+    assert 0 < len(new) <= 20 and len(s.cand_X) == len(s.cand_actions)
+    assert puzzle.action_space.legal_mask(new).all()
+    best = s.train_X[torch.argsort(s.train_Y[:, 0], descending=True)[:5]]
+    gap = torch.cdist(s.space.encode(new), best).min(dim=1).values
+    assert float(gap.max()) < 0.1
