@@ -5,7 +5,10 @@ PHYRE (through :class:`~puzzles.families.phyre.bridge.RealPhyre`, status only, o
 per task so the pipe costs little) and by our engine (``puzzle.run(action, record=False)``,
 and with the trajectory recorded), alternating task by task, ``--repeats`` times; the table
 gives milliseconds per rollout and the ratio. Both run to the same end: solved (after 180
-touching steps) or 1000 steps.
+touching steps) or 1000 steps. Ours runs its clock-step loop in C (``puzzles._body_states``,
+where built) and, for comparison, in Python (``prefer_compiled_loop(False)``; the rollouts are
+the same). The machine's load changes over a run, so compare the rows' ratios, which are
+measured side by side, rather than absolute times across runs.
 
     PIK_PHYRE_PYTHON=/path/to/py39-with-phyre/bin/python python benchmarks/phyre_speed.py
 """
@@ -21,6 +24,14 @@ from phyre_fidelity import DEV_CSV, read_rows
 
 from puzzles.families.phyre import FAMILY, BallAction
 from puzzles.families.phyre.bridge import RealPhyre
+from puzzles.rollout import prefer_compiled_loop
+
+OURS = {  # row: (record, C loop)
+    "ours": (False, True),
+    "ours, Python loop": (False, False),
+    "ours, recorded": (True, True),
+    "ours, recorded, Python loop": (True, False),
+}
 
 
 def main() -> None:
@@ -45,17 +56,18 @@ def main() -> None:
                 t = time.perf_counter()
                 real.simulate_many(task, actions, frames=False)
                 times["real"].append((time.perf_counter() - t) / len(actions))
-                for record, key in ((False, "ours"), (True, "ours, recorded")):
-                    t = time.perf_counter()
-                    for a in actions:
-                        puzzle.run(BallAction(*a), record=record)
-                    times[key].append((time.perf_counter() - t) / len(actions))
+                for key, (record, compiled) in OURS.items():
+                    with prefer_compiled_loop(compiled):
+                        t = time.perf_counter()
+                        for a in actions:
+                            puzzle.run(BallAction(*a), record=record)
+                        times[key].append((time.perf_counter() - t) / len(actions))
     real_ms = 1000 * float(np.median(times["real"]))
     print(f"{len(first)} tasks (one per template), {sum(map(len, first.values()))} valid "
           f"actions, {args.repeats} repeats; median over tasks of ms per rollout\n")
     print("| simulator | ms per rollout | / real PHYRE |")
     print("|---|---:|---:|")
-    for key in ("real", "ours", "ours, recorded"):
+    for key in ("real", *OURS):
         ms = 1000 * float(np.median(times[key]))
         print(f"| {'real PHYRE (Box2D, C++)' if key == 'real' else key} | {ms:.1f} | "
               f"{ms / real_ms:.1f}x |")

@@ -109,3 +109,39 @@ def test_local_candidates_are_legal_untried_and_near_the_best_actions():
     best = s.train_X[torch.argsort(s.train_Y[:, 0], descending=True)[:5]]
     gap = torch.cdist(s.space.encode(new), best).min(dim=1).values
     assert float(gap.max()) < 0.1
+
+
+def test_phyre_scores_by_the_hold_objective_and_vt_by_the_paper():
+    from dataclasses import replace as dc_replace
+
+    from puzzles.score import OBJECTIVES, hold_score, objective_of, paper_score, score
+
+    phyre, basic = PHYRE.load_puzzle(TASK), get_family("vt").load_puzzle("Basic")
+    assert objective_of(phyre) == "hold" and objective_of(basic) == "paper"
+    r = basic.run(("obj1", 90, 400))
+    assert score(basic, r) == paper_score(basic, r)
+    rng = np.random.default_rng(2)
+    unsolved = next(x for x in (phyre.run(phyre.action_space.sample_legal(rng))
+                                for _ in range(50)) if not x.solved)
+    assert score(phyre, unsolved) == hold_score(phyre, unsolved)
+    # Holding longer scores more, and the hold counts half: a reached goal held 2.9 of 3 s.
+    never = dc_replace(unsolved, goal_held=0.0)
+    touched = dc_replace(unsolved, goal_held=2.9)
+    brief = dc_replace(unsolved, goal_held=0.1)
+    assert hold_score(phyre, touched) > hold_score(phyre, brief) > hold_score(phyre, never)
+    assert hold_score(phyre, touched) - hold_score(phyre, never) == pytest.approx(
+        0.9 * 0.5 * 2.9 / 3.0)
+    assert hold_score(phyre, never) == pytest.approx(0.5 * paper_score(phyre, never))
+    assert set(OBJECTIVES) == {"paper", "hold"}
+
+
+def test_an_unknown_objective_is_named():
+    from puzzles.families.phyre import PhyreFamily
+    from puzzles.score import score
+
+    class Odd(PhyreFamily):
+        objective = "vibes"
+
+    puzzle = Odd().load_puzzle(TASK)
+    with pytest.raises(ValueError, match="unknown objective 'vibes'; objectives are"):
+        score(puzzle, puzzle.run(None))

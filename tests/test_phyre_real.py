@@ -18,7 +18,7 @@ from puzzles.families.phyre import real as real_module
 from puzzles.families.phyre.bridge import ENV_VAR, RealPhyre
 from puzzles.families.phyre.real import RealPhyrePuzzle
 from puzzles.rollout import ILLEGAL, Rollout
-from puzzles.score import goal_distances, score
+from puzzles.score import goal_distances, paper_score, score
 
 TASK = "00000:000"
 SOLVING = (0.847103, 0.607800, 0.498283)  # dev.csv's first solving row of 00000:000
@@ -70,7 +70,7 @@ def test_real_attempts_ask_phyre_and_get_our_engines_boxes():
     got, want = real.run(action), ours.run(action)
     assert fake.calls == 1 and got.action == ours.check_action(action)
     np.testing.assert_allclose(got.boxes, want.boxes, atol=1e-9)  # the recorder's computation
-    assert score(real, got) == pytest.approx(score(ours, want))
+    assert score(real, got) == pytest.approx(paper_score(ours, want))  # real: paper's score
     assert not real.run(action, record=False).times.size and fake.calls == 2
 
 

@@ -87,12 +87,14 @@ def test_the_loop_runs_in_python_without_the_compiled_reads():
     assert calls == 0
 
 
-def test_polled_goals_keep_the_python_loop():
+def test_polled_goals_and_angular_damping_run_in_c_with_the_same_rollout():
     from puzzles.families import get_family
 
     puzzle = get_family("phyre").load_puzzle("00000:000")
-    _, _, calls = _both_loops(lambda: puzzle.run(None))
-    assert calls == 0
+    fast, slow, calls = _both_loops(lambda: puzzle.run(None))
+    assert calls == 1
+    assert (fast.status, fast.time, fast.goal_held) == (slow.status, slow.time, slow.goal_held)
+    np.testing.assert_array_equal(fast.positions, slow.positions)
 
 
 def test_a_run_without_a_time_limit_is_refused():

@@ -9,6 +9,10 @@
  *
  * Chipmunk's functions are reached through pointers taken from pymunk's own compiled module at
  * run time, as in _collision_noise.c, so this module links against nothing but libm.
+ *
+ * PHYRE's worlds add two things to every clock step, done here as puzzles.world.Simulation.step
+ * does them in Python, operation for operation: Box2D's angular damping after each substep,
+ * and the polled touch goal (puzzles.goals.PolledTouching) after the physics.
  */
 #include <math.h>
 
@@ -50,12 +54,22 @@ int all_still(const body_reader *r, int n, void **bodies, double speed2, double 
 
 typedef void (*space_step_fn)(void *space, double dt);
 typedef unsigned char (*is_sleeping_fn)(void *body); /* Chipmunk's cpBool */
+typedef void (*set_double_fn)(void *body, double value);
 
 /* The state of puzzles.rollout.simulate's loop, shared with Python between calls of run_loop.
  * The goal timers stay in Python: Python sets time_in (the running timer's start, -1 for none)
  * before each call, and the world's goal callbacks set events when a timer may have changed
  * (they fire inside Chipmunk's step), which hands the rest of that clock step back to Python.
- * Python's goal callbacks read the clock from sim_time while the loop runs. */
+ * Python's goal callbacks read the clock from sim_time while the loop runs.
+ *
+ * A polled touch goal (polled = 1) is run here instead: its contact count is kept by Python's
+ * contact callbacks, which write it to contacts as they fire inside Chipmunk's step; the loop
+ * keeps the streak, its longest and time_in (the streak's start), and Python copies them back to
+ * the tracker whenever run_loop returns; events are not needed then. The gap between two goal
+ * balls (gap_a non-NULL) is computed as Python's, but C's hypot may differ from Python's
+ * math.hypot in the last bit: a gap within gap_margin of the tolerance hands the poll to Python
+ * (LOOP_POLL), which polls with its own gap and calls run_loop again with resume = 1 to finish
+ * that clock step. */
 typedef struct rollout_loop {
     void *space, *space_step, *is_sleeping;
     const double *substeps;
@@ -69,9 +83,15 @@ typedef struct rollout_loop {
     int frozen, still;
     double *rows, *times;                 /* capacity x n_bodies x 5 and capacity; NULL: no record */
     int capacity, count;
+    double damping;                       /* angular damping per second; 0: none */
+    void *set_angular_velocity;           /* cpBodySetAngularVelocity */
+    int polled, steps, streak, longest, resume;
+    volatile int contacts;
+    void *gap_a, *gap_b;                  /* the two goal balls' bodies; NULL: no gap test */
+    double gap_ra, gap_rb, tolerance, gap_margin;
 } rollout_loop;
 
-enum { LOOP_DONE = 0, LOOP_EVENT = 1, LOOP_FULL = 2 };
+enum { LOOP_DONE = 0, LOOP_EVENT = 1, LOOP_FULL = 2, LOOP_POLL = 3 };
 
 static int all_asleep(const rollout_loop *s) {
     is_sleeping_fn sleeping = (is_sleeping_fn)s->is_sleeping;
@@ -81,9 +101,54 @@ static int all_asleep(const rollout_loop *s) {
     return 1;
 }
 
-/* Goals' won test as puzzles.goals: max(duration - (time - t_in), 0) == 0 with a timer running. */
+/* Goals' won test as puzzles.goals: max(duration - (time - t_in), 0) == 0 with a timer running;
+ * a polled goal's, enough touching steps in a row. */
 static int won(const rollout_loop *s) {
+    if (s->polled)
+        return s->streak >= s->steps;
     return s->time_in != -1.0 && s->goal_duration - (s->sim_time - s->time_in) <= 0.0;
+}
+
+/* Simulation._damp_rotation: every awake body's angular velocity times factor (a sleeping
+ * body's is left alone: setting it would wake the body). */
+static void damp_rotation(const rollout_loop *s, const body_reader *r, double factor) {
+    get_double_fn angular_velocity = (get_double_fn)r->angular_velocity;
+    is_sleeping_fn sleeping = (is_sleeping_fn)s->is_sleeping;
+    set_double_fn set = (set_double_fn)s->set_angular_velocity;
+    for (int i = 0; i < s->n_bodies; i++) {
+        double w = angular_velocity(s->bodies[i]);
+        if (w != 0.0 && !sleeping(s->bodies[i]))
+            set(s->bodies[i], factor * w);
+    }
+}
+
+/* Whether PolledTouching.poll would count this clock step as touching: 1 or 0, or -1 when the
+ * balls' gap is too near the tolerance to be sure that Python's math.hypot agrees. */
+static int touching(const rollout_loop *s, const body_reader *r) {
+    if (s->contacts > 0)
+        return 1;
+    if (!s->gap_a)
+        return 0;
+    get_vect_fn position = (get_vect_fn)r->position;
+    vect pa = position(s->gap_a), pb = position(s->gap_b);
+    double gap = hypot(pa.x - pb.x, pa.y - pb.y) - s->gap_ra - s->gap_rb;
+    if (fabs(gap - s->tolerance) <= s->gap_margin)
+        return -1;
+    return gap < s->tolerance;
+}
+
+/* PolledTouching.poll's bookkeeping, given whether the step touched. */
+static void poll_touch(rollout_loop *s, int touch) {
+    if (touch) {
+        s->streak += 1;
+        if (s->streak == 1)
+            s->time_in = s->sim_time;
+        if (s->streak > s->longest)
+            s->longest = s->streak;
+    } else {
+        s->streak = 0;
+        s->time_in = -1.0;
+    }
 }
 
 static void record(rollout_loop *s, const body_reader *r, int frozen) {
@@ -113,24 +178,39 @@ static void settle_step(rollout_loop *s, const body_reader *r) {
 }
 
 /* Clock steps until the run ends (LOOP_DONE), a goal callback fired (LOOP_EVENT, after the
- * step's physics, record and sleep test), or the record is full (LOOP_FULL, before a step). */
+ * step's physics, record and sleep test; not for a polled goal), the record is full (LOOP_FULL,
+ * before a step), or a polled goal's gap needs Python (LOOP_POLL, after the step's physics;
+ * Python polls, then calls again with resume = 1 for the rest of the step). */
 int run_loop(rollout_loop *s, const body_reader *r) {
     space_step_fn step = (space_step_fn)s->space_step;
     for (;;) {
-        if (s->rows && s->count == s->capacity)
-            return LOOP_FULL;
         int frozen = s->frozen;
-        s->events = 0;
-        s->sim_time += s->clock_step;
-        if (!frozen)
-            for (int k = 0; k < s->n_substeps; k++)
-                step(s->space, s->substeps[k]);
+        if (s->resume) {
+            s->resume = 0;
+        } else {
+            if (s->rows && s->count == s->capacity)
+                return LOOP_FULL;
+            s->events = 0;
+            s->sim_time += s->clock_step;
+            if (!frozen)
+                for (int k = 0; k < s->n_substeps; k++) {
+                    step(s->space, s->substeps[k]);
+                    if (s->damping != 0.0)
+                        damp_rotation(s, r, 1.0 / (1.0 + s->substeps[k] * s->damping));
+                }
+            if (s->polled) {
+                int touch = touching(s, r);
+                if (touch < 0)
+                    return LOOP_POLL;
+                poll_touch(s, touch);
+            }
+        }
         s->t += s->clock_step;
         if (s->rows)
             record(s, r, frozen);
         if (!s->frozen && s->stop_when_asleep && all_asleep(s))
             s->frozen = 1;
-        if (s->events)
+        if (s->events && !s->polled)
             return LOOP_EVENT;
         if (s->settle && !s->frozen)
             settle_step(s, r);

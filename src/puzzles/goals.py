@@ -168,6 +168,7 @@ class PolledTouching(Touching):
 
     Contacts are counted per pair of shapes (a compound body touches through any of its
     shapes); ``gap()`` gives the gap between the two objects when both are balls (else None).
+    ``streak`` is the current run of touching clock steps, ``longest`` the longest so far.
     """
 
     polled = True
@@ -179,6 +180,7 @@ class PolledTouching(Touching):
         self.steps, self.tolerance, self.gap = steps, tolerance, gap
         self.contacts = 0
         self.streak = 0
+        self.longest = 0
 
     def contact_begin(self, a: str, b: str) -> None:
         if self._matches(a, b):
@@ -195,6 +197,8 @@ class PolledTouching(Touching):
             self.streak += 1
             if self.streak == 1:
                 self.t_in = self.clock()
+            if self.streak > self.longest:
+                self.longest = self.streak
         else:
             self.streak, self.t_in = 0, NOT_IN
 

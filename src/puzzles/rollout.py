@@ -21,7 +21,7 @@ import numpy as np
 from pymunk._chipmunk import lib as _cp
 
 from puzzles.compiled import Preference, chipmunk_function, load, void_pointer
-from puzzles.goals import NOT_IN
+from puzzles.goals import NOT_IN, PolledTouching
 from puzzles.world import Simulation
 
 _compiled = load("_body_states")  # without it, pymunk's calls give the same values
@@ -157,10 +157,15 @@ def prefer_compiled_loop(enabled: bool) -> contextlib.AbstractContextManager[Non
 if _compiled is not None:
     _STEP = chipmunk_function(_compiled, "cpSpaceStep")
     _IS_SLEEPING = chipmunk_function(_compiled, "cpBodyIsSleeping")
+    _SET_ANGULAR_VELOCITY = chipmunk_function(_compiled, "cpBodySetAngularVelocity")
     _READER = _compiled.ffi.new("body_reader *", {
         name: chipmunk_function(_compiled, fn) for name, fn in (
             ("position", "cpBodyGetPosition"), ("velocity", "cpBodyGetVelocity"),
             ("angle", "cpBodyGetAngle"), ("angular_velocity", "cpBodyGetAngularVelocity"))})
+
+# The loop as this rollout.py drives it (a module built from an older _body_states.c lacks it).
+_LOOP_BUILT = (_compiled is not None and hasattr(_compiled.lib, "run_loop")
+               and "polled" in dict(_compiled.ffi.typeof("rollout_loop").fields))
 
 
 @dataclass
@@ -180,6 +185,9 @@ class Rollout:
         boxes: ``T x n x 4`` axis-aligned boxes ``(xmin, ymin, xmax, ymax)``. A recorded
             rollout derives them from its trajectory when they are first read, since most
             scores never read them.
+        goal_held: the longest time the goal condition held without a break, seconds: for a
+            polled touch goal (PHYRE's) its longest streak of touching clock steps times the
+            clock step (at least 3 s when solved); 0.0 for other goals.
     """
 
     action: Any
@@ -192,6 +200,7 @@ class Rollout:
     velocities: np.ndarray = field(default_factory=lambda: np.zeros((0, 0, 2)))
     boxes: np.ndarray = field(default_factory=lambda: np.zeros((0, 0, 4)))
     placed: str | None = None
+    goal_held: float = 0.0
 
     def __post_init__(self) -> None:
         self.status = Status(self.status)  # a plain word becomes the enum; others raise
@@ -233,15 +242,15 @@ class Rollout:
 
 class _Recorder:
     """Reads body states every clock step into a growing ``T x n x 5`` array and its ``T``
-    times; boxes are derived afterwards with numpy."""
+    times (room for ``rows`` at first); boxes are derived afterwards with numpy."""
 
-    def __init__(self, sim: Simulation, compiled: bool | None = None):
+    def __init__(self, sim: Simulation, compiled: bool | None = None, rows: int = 64):
         self.entities = sim.dynamic_entities()
         self.bodies = _Bodies([e.body._body for e in self.entities], compiled)  # Chipmunk handles
         self.names = [e.name for e in self.entities]
         self.count = 0
-        self.times = np.empty(64)
-        self.data = np.empty((64, len(self.entities), 5))
+        self.times = np.empty(rows)
+        self.data = np.empty((rows, len(self.entities), 5))
 
     def grow(self) -> None:
         """Double the room for rows."""
@@ -306,22 +315,27 @@ def simulate(
     """Run a prepared simulation (tool already placed) to the win or ``max_time``.
 
     The clock-step loop runs in C (``puzzles._body_states``) where that was built and the world
-    allows it (no per-step goal polling, no angular damping); else in Python. The rollouts are
-    the same either way (tested).
+    allows it (its goal tracker is one the C loop knows); else in Python. The rollouts are the
+    same either way (tested).
 
     Raises:
         ValueError: ``max_time`` is not a finite number (the run would never end).
     """
     if not math.isfinite(max_time):
         raise ValueError(f"simulate: max_time must be a finite number of seconds, got {max_time!r}")
-    rec = _Recorder(sim) if record else None
+    # Room for a run to its time limit (the clock's rounding may need one row more: it grows).
+    rec = _Recorder(sim, rows=int(min(max(max_time / sim.clock_step, 0.0), 4096.0)) + 2) \
+        if record else None
     if rec:
         rec.record(0.0)
     bodies = rec.bodies if rec else _Bodies([e.body._body for e in sim.dynamic_entities()])
     progress = _Progress()
     loop = _compiled_loop if _loop_in_c(sim, bodies) else _python_loop
     loop(sim, max_time, rec, bodies, progress, stop_when_asleep, settle)
-    out = Rollout(action, SOLVED if sim.won() else UNSOLVED, time=progress.t, placed=sim.placed)
+    tracker = sim.tracker
+    held = tracker.longest * sim.clock_step if isinstance(tracker, PolledTouching) else 0.0
+    out = Rollout(action, SOLVED if sim.won() else UNSOLVED, time=progress.t, placed=sim.placed,
+                  goal_held=held)
     return rec.fill(out) if rec else out
 
 
@@ -354,20 +368,27 @@ def _python_loop(sim: Simulation, max_time: float, rec: _Recorder | None, bodies
 
 def _loop_in_c(sim: Simulation, bodies: _Bodies) -> bool:
     r"""Whether :func:`_compiled_loop` can run this world: built, preferred, and a world whose
-    clock step is exactly Chipmunk's substeps (no goal polled per step, no angular damping)."""
-    return (bodies.compiled and _LOOP_PREFERENCE.enabled and hasattr(_compiled.lib, "run_loop")
-            and not sim.tracker.polled
-            and not sim.physics.solver.angular_damping
-            and type(sim).step is Simulation.step and type(sim).idle_step is Simulation.idle_step)
+    clock step is :meth:`Simulation.step`'s (Chipmunk's substeps, each followed by the angular
+    damping) and whose goal is polled, if at all, by :class:`~puzzles.goals.PolledTouching`."""
+    tracker = sim.tracker
+    return (bodies.compiled and _LOOP_PREFERENCE.enabled and _LOOP_BUILT
+            and (not tracker.polled or type(tracker) is PolledTouching)
+            and type(sim).step is Simulation.step and type(sim).idle_step is Simulation.idle_step
+            and type(sim)._damp_rotation is Simulation._damp_rotation)
 
 
-_LOOP_DONE, _LOOP_EVENT, _LOOP_FULL = 0, 1, 2
+_LOOP_DONE, _LOOP_EVENT, _LOOP_FULL, _LOOP_POLL = 0, 1, 2, 3
+# A ball-ball gap this near a polled goal's tolerance is left to Python's math.hypot, which can
+# differ from C's hypot in the last bit (px; many orders of magnitude above such a difference).
+_GAP_MARGIN = 1e-9
 
 
 def _compiled_loop(sim: Simulation, max_time: float, rec: _Recorder | None, bodies: _Bodies,
                    p: _Progress, stop_when_asleep: bool, settle: SettleRule | None) -> None:
     r""":func:`_python_loop` in C. The goal timers stay in Python: a clock step in which a goal
-    callback fired ends in Python (:func:`_ends`, with the timers as the callbacks left them)."""
+    callback fired ends in Python (:func:`_ends`, with the timers as the callbacks left them).
+    A polled touch goal's streak is kept in C (the contact callbacks write its contact count to
+    the loop) and written back to the tracker whenever the C loop returns."""
     ffi, lib = _compiled.ffi, _compiled.lib
     s = ffi.new("rollout_loop *")
     substeps = ffi.new("double[]", list(sim.substeps))
@@ -380,6 +401,16 @@ def _compiled_loop(sim: Simulation, max_time: float, rec: _Recorder | None, bodi
     if settle is not None:
         s.speed2, s.angular = settle.speed ** 2, settle.angular_speed
         s.settle_limit = settle.duration - 1e-9
+    s.damping, s.set_angular_velocity = sim.physics.solver.angular_damping or 0.0, \
+        _SET_ANGULAR_VELOCITY
+    tracker = sim.tracker
+    polled = s.polled = tracker.polled
+    if polled:
+        s.steps, s.tolerance, s.gap_margin = tracker.steps, tracker.tolerance, _GAP_MARGIN
+        balls = getattr(tracker.gap, "balls", None)
+        if balls is not None:
+            (a, s.gap_ra), (b, s.gap_rb) = balls
+            s.gap_a, s.gap_b = void_pointer(_compiled, a), void_pointer(_compiled, b)
     s.sim_time = sim.time
     sim._loop = s
     try:
@@ -390,10 +421,15 @@ def _compiled_loop(sim: Simulation, max_time: float, rec: _Recorder | None, bodi
             del buffers
             sim.time, p.t, p.frozen = s.sim_time, s.t, bool(s.frozen)
             p.still_since = s.still_since if s.still else None
+            if polled:
+                tracker.streak, tracker.longest, tracker.t_in = s.streak, s.longest, s.time_in
             if rec:
                 rec.count = s.count
             if code == _LOOP_FULL:
                 rec.grow()
+            elif code == _LOOP_POLL:  # the rest of the clock step in C, after Python's poll
+                tracker.poll()
+                s.resume = 1
             elif code == _LOOP_DONE or _ends(sim, p, max_time, bodies, settle):
                 return
     finally:
@@ -403,6 +439,9 @@ def _compiled_loop(sim: Simulation, max_time: float, rec: _Recorder | None, bodi
 def _to_c(s: Any, p: _Progress, sim: Simulation) -> None:
     s.t, s.frozen, s.time_in = p.t, p.frozen, sim.tracker.time_in()
     s.still, s.still_since = p.still_since is not None, p.still_since or 0.0
+    if s.polled:
+        tracker = sim.tracker
+        s.streak, s.longest, s.contacts = tracker.streak, tracker.longest, tracker.contacts
 
 
 def _point_at(s: Any, rec: _Recorder | None) -> tuple:

@@ -40,6 +40,13 @@ Choices left open by the paper, made here:
   target that reached the goal without staying long enough) and solved is strictly highest.
 
 All distances are vectorised with numpy over the recorded times (and targets).
+
+**Objectives.** :func:`score` scores a rollout by its puzzle's family's
+:attr:`~puzzles.families.base.Family.objective` (a name in :data:`OBJECTIVES`): ``"paper"``,
+the score above (:func:`paper_score`), or ``"hold"`` (:func:`hold_score`): half the paper's
+shaped value, half how long the goal held out of the time it must hold. PHYRE's near misses
+(the green object touching the target for a moment or for 2.9 of its 3 s) all earn the paper's
+score of 0.9; the hold objective orders them.
 """
 
 from __future__ import annotations
@@ -262,7 +269,69 @@ def baseline_distance(puzzle: Puzzle) -> float:
 
 def score(puzzle: Puzzle, rollout: Rollout, beta: float = DEFAULT_BETA,
           unsolved_scale: float = UNSOLVED_SCALE, d_0: float | None = None) -> float:
-    r"""The Causal-PIK score of a rollout of ``puzzle``.
+    r"""The score of a rollout by its puzzle's objective: the family's
+    :attr:`~puzzles.families.base.Family.objective` (``"paper"``, :func:`paper_score`, for a
+    puzzle of no family).
+
+    Args:
+        puzzle: the puzzle.
+        rollout: a rollout of an action on it (true or mental).
+        beta, unsolved_scale, d_0: as for :func:`paper_score`.
+
+    Returns:
+        1 if solved, 0 if illegal, at most ``unsolved_scale`` otherwise.
+    """
+    return OBJECTIVES[objective_of(puzzle)](puzzle, rollout, beta, unsolved_scale, d_0)
+
+
+def objective_of(puzzle: Puzzle) -> str:
+    r"""The name of ``puzzle``'s objective (a key of :data:`OBJECTIVES`).
+
+    Raises:
+        ValueError: the family names an unknown objective.
+    """
+    name = getattr(getattr(puzzle, "family", None), "objective", "paper")
+    if name not in OBJECTIVES:
+        raise ValueError(f"family {puzzle.family.name!r}: unknown objective {name!r}; "
+                         f"objectives are {list(OBJECTIVES)}")
+    return name
+
+
+def hold_score(puzzle: Puzzle, rollout: Rollout, beta: float = DEFAULT_BETA,
+               unsolved_scale: float = UNSOLVED_SCALE, d_0: float | None = None) -> float:
+    r"""The hold objective of a rollout: 1 if solved, 0 if illegal, else
+
+    .. math::  \text{unsolved\_scale} \cdot \tfrac12 \left(f + \min(h / H, 1)\right),
+
+    with ``f`` the paper score's shaped value (:func:`shaped_value` of ``d_c`` and ``d_0``,
+    1 when the goal was reached), ``h`` the longest time the goal condition held without a
+    break (:attr:`~puzzles.rollout.Rollout.goal_held`) and ``H`` the time it must hold. A
+    brief touch scores 0.45 and one held 2.9 of PHYRE's 3 s 0.885, where the paper's score
+    gives both 0.9; short of the goal, it is half the paper's score.
+
+    Caveat: ``h`` is known only for goals the engine polls (PHYRE's touch); for others, and
+    for rollouts without it (the real PHYRE's), ``h = 0``.
+
+    Args:
+        puzzle, rollout, beta, unsolved_scale, d_0: as for :func:`paper_score`.
+    """
+    _check_beta(beta)
+    _check_scale(unsolved_scale)
+    if rollout.solved:
+        return 1.0
+    if rollout.status == ILLEGAL:
+        return 0.0
+    if d_0 is None:
+        d_0 = baseline_distance(puzzle)
+    f = shaped_value(goal_distance(puzzle, rollout), d_0, beta)
+    must = puzzle.spec.goal.duration
+    part = min(rollout.goal_held / must, 1.0) if must > 0 else 0.0
+    return unsolved_scale * 0.5 * (f + part)
+
+
+def paper_score(puzzle: Puzzle, rollout: Rollout, beta: float = DEFAULT_BETA,
+                unsolved_scale: float = UNSOLVED_SCALE, d_0: float | None = None) -> float:
+    r"""The Causal-PIK paper's score of a rollout of ``puzzle`` (the module docstring).
 
     Args:
         puzzle: the puzzle (its baseline gives ``d_0``).
@@ -311,6 +380,10 @@ def imagined_score(puzzle: Puzzle, sim: MentalSimulator, action: Any, seed: int,
     """
     d_0 = goal_distance(puzzle, sim.baseline(seed))
     return score(puzzle, sim.run(action, seed=seed), beta, unsolved_scale, d_0=d_0)
+
+
+OBJECTIVES = {"paper": paper_score, "hold": hold_score}
+"""The objectives a family may name, by name."""
 
 
 def ssup_reward(puzzle: Puzzle, rollouts: Iterable[Rollout]) -> float:

@@ -221,6 +221,7 @@ class Simulation:
             pa, pb = _cp.cpBodyGetPosition(ba), _cp.cpBodyGetPosition(bb)
             return math.hypot(pa.x - pb.x, pa.y - pb.y) - ra - rb
 
+        gap.balls = ((ba, ra), (bb, rb))  # for the compiled rollout loop's own gap test
         return gap
 
     def _clock(self) -> float:
@@ -231,6 +232,15 @@ class Simulation:
         """Tell a running compiled rollout loop that a goal timer may have changed."""
         if self._loop is not None:
             self._loop.events = 1
+
+    def _contact_event(self) -> None:
+        """Tell a running compiled rollout loop that a contact began or ended: a goal timer
+        may have changed, and a polled goal's contact count (which the loop reads) did."""
+        loop = self._loop
+        if loop is not None:
+            loop.events = 1
+            if loop.polled:
+                loop.contacts = self.tracker.contacts
 
     def _centre_inside(self, solid: str, region: str) -> bool:
         return self.entities[region].contains(self.entities[solid].position())
@@ -382,44 +392,56 @@ class Simulation:
             h = self.space.add_collision_handler(solid, COLTYPE_SENSOR)
             h.begin, h.separate = begin, separate
         threshold = self.physics.solver.restitution_threshold
-        if threshold:
-            self._install_restitution_threshold(threshold)
+        bounce = self._install_restitution_threshold(threshold) if threshold else None
         if not self.tracker.needs_contacts:
             return
-        previous_begin = (self.space.add_collision_handler(COLTYPE_SOLID, COLTYPE_SOLID).begin
-                          if threshold else None)
+        shapes = _ArbiterShapes()
 
         def touch_begin(arb, space, data):
-            a, b = arb.shapes
+            a, b = shapes(arb)
             self.tracker.contact_begin(a.name, b.name)
-            self._goal_event()
-            return previous_begin(arb, space, data) if previous_begin else True
+            self._contact_event()
+            return bounce(arb._arbiter, a, b) if bounce else True
 
         def touch_end(arb, space, data):
-            a, b = arb.shapes
+            a, b = shapes(arb)
             self.tracker.contact_end(a.name, b.name)
-            self._goal_event()
+            self._contact_event()
 
         for solid in (COLTYPE_SOLID, COLTYPE_PLACED):
             h = self.space.add_collision_handler(solid, COLTYPE_SOLID)
             h.begin, h.separate = touch_begin, touch_end
 
-    def _install_restitution_threshold(self, threshold: float) -> None:
+    def _install_restitution_threshold(self, threshold: float) -> Callable[..., bool]:
         """A ``begin`` callback that makes contacts starting slower than ``threshold`` px/s
-        inelastic (Box2D's velocity threshold; Chipmunk bounces at any speed)."""
+        inelastic (Box2D's velocity threshold; Chipmunk bounces at any speed).
+
+        Returns the test itself, ``bounce(arbiter, a, b)`` (the Chipmunk arbiter and its two
+        pymunk shapes), for a touch goal's ``begin`` to call. It makes Chipmunk's calls
+        directly, with the arithmetic of pymunk's ``Vec2d`` (``v.dot(n)``), so the rollouts
+        are those of ``arb.contact_point_set`` and ``velocity_at_world_point``, bit for bit:
+        the callback runs at every new contact.
+        """
+        point_set, velocity = _cp.cpArbiterGetContactPointSet, _cp.cpBodyGetVelocityAtWorldPoint
+        normal, set_restitution = _cp.cpArbiterGetNormal, _cp.cpArbiterSetRestitution
+
+        def bounce(arbiter, a: pm.Shape, b: pm.Shape) -> bool:
+            points = point_set(arbiter)
+            if points.count:
+                p = points.points[0].pointA
+                va, vb, n = velocity(a.body._body, p), velocity(b.body._body, p), normal(arbiter)
+                if -((vb.x - va.x) * n.x + (vb.y - va.y) * n.y) < threshold:
+                    set_restitution(arbiter, 0.0)
+            return True
+
+        shapes = _ArbiterShapes()
 
         def begin(arb, space, data):
-            points = arb.contact_point_set.points
-            if points:
-                a, b = arb.shapes
-                p = points[0].point_a
-                v = b.body.velocity_at_world_point(p) - a.body.velocity_at_world_point(p)
-                if -v.dot(arb.normal) < threshold:
-                    arb.restitution = 0.0
-            return True
+            return bounce(arb._arbiter, *shapes(arb))
 
         for solid in (COLTYPE_SOLID, COLTYPE_PLACED):
             self.space.add_collision_handler(solid, COLTYPE_SOLID).begin = begin
+        return bounce
 
     # ---- placing a tool -------------------------------------------------------------------
     def overlaps(self, vertices: Sequence[Sequence[float]], step: bool = True) -> bool:
@@ -570,6 +592,20 @@ class Simulation:
                 if other is not None and not other.sensor and other.name != name:
                     found.add(other.name)
         return frozenset(found)
+
+
+class _ArbiterShapes:
+    r"""An arbiter's two shapes, as pymunk's ``Arbiter.shapes`` gives them, with the two
+    output pointers made once rather than at every call (one per world: a world's callbacks run
+    one at a time, in the thread stepping it)."""
+
+    def __init__(self) -> None:
+        self._a, self._b = _cp_ffi.new("cpShape *[1]"), _cp_ffi.new("cpShape *[1]")
+
+    def __call__(self, arb: pm.Arbiter) -> tuple[pm.Shape, pm.Shape]:
+        _cp.cpArbiterGetShapes(arb._arbiter, self._a, self._b)
+        get = arb._space._get_shape
+        return get(self._a[0]), get(self._b[0])
 
 
 class _SolidHits:

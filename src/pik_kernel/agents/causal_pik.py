@@ -394,8 +394,11 @@ class _Deliberation:
         if attempt > 1:
             self.agent._local_candidates(s, self.rng)
         action = self.agent._decide(s, attempt, self.rng, self.notes)
+        imagined = s.imagined.get(action)
         self.notes.append(f"attempt {attempt}: " + ", ".join(
             f"{k} {v:.3f} s" for k, v in s.timings.items()))
+        if imagined is not None:
+            self.notes.append(f"attempt {attempt}: imagined score {imagined:.3f}")
         s.timings.clear()
         s.tried.add(action)
         return action

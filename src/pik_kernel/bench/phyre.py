@@ -91,15 +91,25 @@ SSUP_PHYRE = {"deliberation": {"first_max_sims": 20, "max_sims_per_attempt": 5}}
 first attempt and 5 before each later one (Virtual Tools: 273 and 20). With 100 attempts of
 1000-step noisy rollouts, VT's budget is about 400 s of CPU per episode here."""
 
+PHYRE_NOISE = {"position_static": 1.25, "position_moving": 1.25, "collision_direction": 0.1,
+               "collision_elasticity": 0.1, "gravity": 0.05, "density": 0.05,
+               "friction": 0.05, "elasticity": 0.05}
+r"""The mental noise on PHYRE: half of every level of the agents' Virtual Tools default
+(:func:`~pik_kernel.agents.mental.mental_noise`). A PHYRE solution's region is a few pixels
+wide, so the Virtual Tools noise makes imagined outcomes close to coin flips; on a training
+fold (``benchmarks/phyre_imagination.py``) half of it gave the imagined solutions that best
+predict real ones."""
+
 BO_IMAGINE = {"deliberation": {"act_on_imagined": True},
-              "candidates": {"local_candidates": 50}}
-r"""The BO agents' PHYRE loop (preset ``"imagine"``): the defaults' imagination, with every
-imagined solution eligible to act on and 50 new candidates around the best actions so far
-before each attempt (a solution's region in PHYRE is far smaller than the spacing of the
-Sobol candidates)."""
+              "candidates": {"local_candidates": 50}, "mental": {"noise": PHYRE_NOISE}}
+r"""The BO agents' PHYRE loop (preset ``"imagine"``): the defaults' imagination in
+:data:`PHYRE_NOISE`, with every imagined solution eligible to act on and 50 new candidates
+around the best actions so far before each attempt (a solution's region in PHYRE is far
+smaller than the spacing of the Sobol candidates)."""
 
 PRESETS: dict[str, dict[str, Mapping[str, Any]]] = {
-    "imagine": {**dict.fromkeys(BO_AGENTS, BO_IMAGINE), "ssup": SSUP_PHYRE},
+    "imagine": {**dict.fromkeys(BO_AGENTS, BO_IMAGINE),
+                "ssup": {**SSUP_PHYRE, "mental": {"noise": PHYRE_NOISE}}},
     "real-only": {**dict.fromkeys(BO_AGENTS, {"deliberation": {"simulate": False}}),
                   "ssup": SSUP_PHYRE},
 }

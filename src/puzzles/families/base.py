@@ -43,6 +43,9 @@ class Family(ABC):
             numbers in its own units: fields of ``pik_kernel``'s ``EffectParams`` (e.g.
             ``{"counterfactual": True, "threshold": 43.0}``) over that class's defaults, which
             are Virtual Tools' (600 px scenes). Empty: those defaults.
+        objective: how a rollout is scored (a name in :data:`puzzles.score.OBJECTIVES`):
+            ``"paper"``, the Causal-PIK paper's score, or ``"hold"``, how long and how near
+            the goal held.
     """
 
     name: str
@@ -52,6 +55,7 @@ class Family(ABC):
     physics: Physics
     action_space: Callable[[Puzzle], ActionSpace] = ToolPlacementSpace
     effect_defaults: Mapping[str, Any] = MappingProxyType({})
+    objective: str = "paper"
 
     def __repr__(self) -> str:
         return f"<family {self.name!r}: {self.description}>"

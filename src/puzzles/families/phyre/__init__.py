@@ -41,6 +41,10 @@ class PhyreFamily(Family):
     splits = ("cross:0:test", *tasks.split_names()[1:])
     physics = PHYRE_PHYSICS
     action_space = BallSpace
+    objective = "hold"
+    r"""PHYRE's near misses (a brief touch, or one held 2.9 of the 3 s) are told apart by how
+    long the goal held (:func:`puzzles.score.hold_score`; ``benchmarks/phyre_objectives.py``
+    compares the objectives on a training fold)."""
     effect_defaults = MappingProxyType({
         "counterfactual": True, "threshold": 100 * _PER_VT_PX, "scale": 100 * _PER_VT_PX,
         "min_change": 2.0})

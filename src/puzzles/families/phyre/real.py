@@ -180,6 +180,10 @@ class RealPhyreFamily(PhyreFamily):
     description = ("PHYRE-1B BALL tier on the real PHYRE simulator "
                    "($PIK_PHYRE_PYTHON; imagination on our engine)")
     max_attempts = MAX_ATTEMPTS
+    objective = "paper"
+    r"""The real PHYRE reports whether and when a task was solved, not how long the goal held
+    short of that, so its attempts (and, for consistency, the imagined ones) are scored by the
+    paper's score rather than the hold objective."""
 
     def load_puzzle(self, name: str) -> Puzzle:
         return super().load_puzzle(name.removeprefix("phyre:"))

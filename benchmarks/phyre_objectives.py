@@ -1,0 +1,113 @@
+r"""How PHYRE's objectives order actions by how close they come to solving.
+
+On the first ``--tasks-per-template`` tasks of each template of a training split (default
+``cross:0:train``: the default objective is chosen on training tasks, never test ones),
+``--search`` legal actions (half uniform, half from the ball object prior) are run to find
+solving ones. Around up to 5 solutions per task, ``--near`` actions are drawn within
+``--radius`` px of the centre (and one radius step either way), and as many far actions
+uniformly; every one is run recorded and scored by each objective in
+:data:`puzzles.score.OBJECTIVES`. On the unsolved ones (a solved rollout scores 1 under
+every objective, so only the unsolved are ordered differently), the table gives:
+
+* the share scoring exactly 0 and below 0.05 (a flat objective gives a GP nothing);
+* Spearman's rank correlation between the score and closeness to a solution (minus the
+  distance in px, centre and radius, to the nearest solving action found);
+* the AUC of the score separating unsolved actions within 1 px of a solution from the far
+  ones.
+
+    python benchmarks/phyre_objectives.py --tasks-per-template 2
+"""
+
+from __future__ import annotations
+
+import argparse
+from collections import defaultdict
+
+import numpy as np
+from scipy.stats import rankdata, spearmanr
+
+from puzzles.families.phyre import FAMILY, BallAction
+from puzzles.score import OBJECTIVES
+
+
+def _px(a: BallAction) -> np.ndarray:
+    return np.array([a.x * 255, a.y * 255, a.r * 30])
+
+
+def _auc(pos: np.ndarray, neg: np.ndarray) -> float:
+    if not len(pos) or not len(neg):
+        return float("nan")
+    ranks = rankdata(np.concatenate([pos, neg]))
+    return float((ranks[:len(pos)].sum() - len(pos) * (len(pos) + 1) / 2) / (len(pos) * len(neg)))
+
+
+def _spearman(x: np.ndarray, y: np.ndarray) -> float:
+    """Spearman's rho; 0 where a score is constant (it orders nothing)."""
+    return 0.0 if np.ptp(x) == 0 or np.ptp(y) == 0 else float(spearmanr(x, y).statistic)
+
+
+def task_rows(task: str, args: argparse.Namespace, rng: np.random.Generator) -> list[dict]:
+    puzzle = FAMILY.load_puzzle(task)
+    space = puzzle.action_space
+    prior = space.default_prior()
+    draws = [space.sample_legal(rng) for _ in range(args.search // 2)]
+    draws += prior.sample_many(puzzle, args.search - len(draws), rng)
+    solutions = [a for a in draws if puzzle.run(a, record=False).solved]
+    if not solutions:
+        return []
+    sol_px = np.array([_px(a) for a in solutions])
+    probe: list[BallAction] = []
+    for a in solutions[:5]:
+        for _ in range(args.near):
+            d = rng.normal(size=3)
+            d *= rng.uniform(0, args.radius) / np.linalg.norm(d)
+            b = BallAction(a.x + d[0] / 255, a.y + d[1] / 255, a.r + d[2] / 30)
+            if space.is_legal(b):
+                probe.append(b)
+    probe += [space.sample_legal(rng) for _ in range(args.near * min(len(solutions), 5))]
+    rows = []
+    for a in probe:
+        r = puzzle.run(a)
+        if r.solved:
+            continue
+        row = {"task": task, "near": float(np.linalg.norm(sol_px - _px(a), axis=1).min())}
+        row.update({name: f(puzzle, r) for name, f in OBJECTIVES.items()})
+        rows.append(row)
+    return rows
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--split", default="cross:0:train")
+    ap.add_argument("--tasks-per-template", type=int, default=2)
+    ap.add_argument("--search", type=int, default=400)
+    ap.add_argument("--near", type=int, default=20)
+    ap.add_argument("--radius", type=float, default=3.0)
+    ap.add_argument("--seed", type=int, default=0)
+    args = ap.parse_args()
+    rng = np.random.default_rng(args.seed)
+    per: dict[str, list[str]] = defaultdict(list)
+    for task in FAMILY.puzzle_names(args.split):
+        if len(per[task[:5]]) < args.tasks_per_template:
+            per[task[:5]].append(task)
+    rows = [r for tasks in per.values() for t in tasks for r in task_rows(t, args, rng)]
+    solved_tasks = len({r["task"] for r in rows})
+    print(f"{args.split}: {sum(map(len, per.values()))} tasks, {solved_tasks} with a solution "
+          f"found in {args.search} draws; {len(rows)} unsolved probes (near: within "
+          f"{args.radius} px of a solution; far: uniform)\n")
+    print("| objective | exactly 0 | below 0.05 | Spearman with closeness "
+          "| AUC within 1 px vs far |")
+    print("|---|---:|---:|---:|---:|")
+    near = np.array([r["near"] for r in rows])
+    for name in OBJECTIVES:
+        v = np.array([r[name] for r in rows])
+        rho = np.mean([_spearman(v[m], -near[m]) for t in sorted({r["task"] for r in rows})
+                       if (m := np.array([r["task"] == t for r in rows])).sum() > 2])
+        print(f"| {name} | {100 * np.mean(v == 0):.0f}% | {100 * np.mean(v < 0.05):.0f}% | "
+              f"{rho:.2f} | {_auc(v[near <= 1.0], v[near > 10.0]):.2f} |")
+    print("\nSpearman: the mean over tasks of the per-task correlation (0 where a score is "
+          "constant on a task).")
+
+
+if __name__ == "__main__":
+    main()

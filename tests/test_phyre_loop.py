@@ -1,0 +1,181 @@
+"""PHYRE's worlds in the compiled clock-step loop (``puzzles._body_states.run_loop``): Box2D's
+angular damping and the polled touch goal run in C, with the same rollouts as the Python loop,
+bit for bit; and ``Rollout.goal_held``, the longest unbroken goal hold."""
+
+from __future__ import annotations
+
+import pickle
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+import puzzles.rollout as rollout_module
+from puzzles.families.phyre import FAMILY
+from puzzles.families.vt.library import load_puzzle as load_vt
+from puzzles.goals import PolledTouching
+from puzzles.rollout import Rollout, prefer_compiled_loop, simulate
+
+compiled = pytest.mark.skipif(rollout_module._compiled is None,
+                              reason="puzzles._body_states was not built")
+
+# Several kinds of scene: two goal balls (00000, 00018, 00022, 00023: the gap test), scenes that
+# fall asleep without an action (00000, 00012, 00019), bars, jars and bowls.
+TEMPLATES = ["00000", "00002", "00004", "00007", "00011", "00012", "00018", "00019", "00022",
+             "00023"]
+STEPS = 180  # PHYRE's touching steps to win
+
+
+def _task(template: str, k: int = 0) -> str:
+    names = [n for n in FAMILY.puzzle_names("all") if n.startswith(f"{template}:")]
+    return names[k % len(names)]
+
+
+def _puzzle(template: str, k: int = 0):
+    return FAMILY.load_puzzle(_task(template, k))
+
+
+def _identical(a: Rollout, b: Rollout) -> bool:
+    return (a.status == b.status and a.time == b.time and a.goal_held == b.goal_held
+            and a.names == b.names and a.placed == b.placed
+            and all(np.array_equal(getattr(a, f), getattr(b, f))
+                    for f in ("times", "positions", "angles", "velocities")))
+
+
+def _both_loops(run) -> tuple[Rollout, Rollout, int]:
+    r"""``run()`` with the loop in C (counting the C loop's calls) and in Python."""
+    calls = []
+    loop = rollout_module._compiled_loop
+
+    def spy(*args):
+        calls.append(1)
+        return loop(*args)
+
+    rollout_module._compiled_loop = spy
+    try:
+        fast = run()
+    finally:
+        rollout_module._compiled_loop = loop
+    with prefer_compiled_loop(False):
+        slow = run()
+    return fast, slow, len(calls)
+
+
+@compiled
+@settings(max_examples=15, deadline=None)
+@given(template=st.sampled_from(TEMPLATES), k=st.integers(0, 99), seed=st.integers(0, 2**32 - 1),
+       record=st.booleans())
+def test_phyre_rollouts_are_the_same_in_either_loop(template, k, seed, record):
+    puzzle = _puzzle(template, k)
+    rng = np.random.default_rng(seed)
+    for action in [puzzle.action_space.sample_legal(rng) for _ in range(3)]:
+        fast, slow, calls = _both_loops(lambda a=action: puzzle.run(a, record=record))
+        assert calls == 1  # PHYRE runs in C now
+        assert _identical(fast, slow)
+
+
+@compiled
+@pytest.mark.parametrize("template", TEMPLATES)
+def test_phyre_solving_and_failing_actions_are_the_same_in_either_loop(template):
+    r"""Actions of each template, solved ones among them where random draws find any, both
+    recorded and not; and the goal balls' gap always left to Python's ``math.hypot``, so that
+    the hand-over in the middle of a clock step (``LOOP_POLL``) is exercised as well."""
+    puzzle = _puzzle(template)
+    rng = np.random.default_rng(int(template))
+    actions = [None, *(puzzle.action_space.sample_legal(rng) for _ in range(8))]
+    for action in actions:
+        for record in (False, True):
+            fast, slow, _ = _both_loops(lambda a=action, r=record: puzzle.run(a, record=r))
+            assert _identical(fast, slow)
+    margin = rollout_module._GAP_MARGIN
+    rollout_module._GAP_MARGIN = float("inf")
+    try:
+        for action in actions[:4]:
+            fast, slow, _ = _both_loops(lambda a=action: puzzle.run(a))
+            assert _identical(fast, slow)
+    finally:
+        rollout_module._GAP_MARGIN = margin
+
+
+@compiled
+def test_the_python_loop_stays_reachable():
+    puzzle = _puzzle("00007")
+    _, _, calls = _both_loops(lambda: puzzle.run(None))
+    assert calls == 1
+    with prefer_compiled_loop(False):
+        _, _, calls = _both_loops(lambda: puzzle.run(None))
+    assert calls == 0
+
+
+def _solved(puzzle, rng, tries: int = 400):
+    for _ in range(tries):
+        action = puzzle.action_space.sample_legal(rng)
+        rollout = puzzle.run(action, record=False)
+        if rollout.solved:
+            return action, rollout
+    pytest.skip(f"no solving action of {puzzle.name} in {tries} random draws")
+
+
+@pytest.mark.parametrize("template", ["00000", "00007", "00012"])
+@pytest.mark.parametrize("compiled_loop", [True, False])
+def test_a_solved_rollout_held_its_goal_at_least_3_s(template, compiled_loop):
+    puzzle = _puzzle(template)
+    action, _ = _solved(puzzle, np.random.default_rng(0))
+    with prefer_compiled_loop(compiled_loop):
+        sim = puzzle.new_simulation()
+        assert sim.place(puzzle.action_space.placement(action))
+        rollout = simulate(sim, puzzle.max_time, action, record=True)
+    assert rollout.solved
+    assert isinstance(sim.tracker, PolledTouching)
+    assert sim.tracker.longest == sim.tracker.streak == STEPS  # the run stops at the win
+    assert rollout.goal_held == STEPS * sim.clock_step >= 3.0 - 1e-9
+    # The win time is the streak's last step: the hold began 180 steps earlier.
+    assert sim.tracker.t_in == pytest.approx(rollout.time - (STEPS - 1) * sim.clock_step)
+
+
+def test_goal_held_is_the_longest_streak_of_an_unsolved_rollout():
+    puzzle = _puzzle("00011", 0)  # its no-action run touches for 100 steps, then stops
+    rollout = puzzle.run(None)
+    assert not rollout.solved
+    sim = puzzle.new_simulation()
+    again = simulate(sim, puzzle.max_time, None)
+    assert sim.tracker.longest == 100 and sim.tracker.streak < sim.tracker.longest
+    assert rollout.goal_held == again.goal_held == 100 * sim.clock_step
+    assert 0 < rollout.goal_held < 3.0
+
+
+def test_goal_held_is_zero_without_a_polled_goal():
+    puzzle = load_vt("Basic")
+    assert puzzle.run(None).goal_held == 0.0
+    assert Rollout(None, "solved").goal_held == 0.0
+    assert Rollout(None, "illegal", goal_held=1.5).goal_held == 1.5
+
+
+def test_goal_held_survives_pickling():
+    rollout = _puzzle("00011").run(None)
+    again = pickle.loads(pickle.dumps(rollout))
+    assert again.goal_held == rollout.goal_held > 0
+    old = Rollout(None, "unsolved")  # a rollout pickled before the field existed
+    state = dict(old.__getstate__())
+    del state["goal_held"]
+    restored = Rollout.__new__(Rollout)
+    restored.__dict__.update(state)
+    assert restored.goal_held == 0.0
+
+
+@compiled
+@pytest.mark.parametrize("template", ["00000", "00012", "00019"])
+def test_a_phyre_world_that_falls_asleep_stops_its_physics_in_c(template):
+    r"""The all-asleep early stop holds for PHYRE's worlds in the C loop: once every body
+    sleeps only the clock (and the goal poll) runs, and the rollout is the one that keeps
+    stepping the sleeping world."""
+    puzzle = _puzzle(template)
+    sim = puzzle.new_simulation()
+    stopped = simulate(sim, puzzle.max_time, None, record=True)
+    assert sim.all_asleep()
+    frozen = np.all(stopped.positions[-1] == stopped.positions[-50:], axis=(1, 2))
+    assert frozen.all()
+    stepped = simulate(puzzle.new_simulation(), puzzle.max_time, None, record=True,
+                       stop_when_asleep=False)
+    assert _identical(stopped, stepped)
