@@ -104,7 +104,10 @@ def test_local_candidates_are_legal_untried_and_near_the_best_actions():
         before = len(s.cand_actions)
         agent._local_candidates(s, np.random.default_rng(1))
         new = s.cand_actions[before:]
-    assert 0 < len(new) <= 20 and len(s.cand_X) == len(s.cand_actions)
+        agent._local_candidates(s, np.random.default_rng(2))  # replaces them
+        again = s.cand_actions[before:]
+    assert 0 < len(new) <= 20 and len(s.cand_X) == len(s.cand_actions) == before + len(again)
+    assert not set(new) & set(again)
     assert puzzle.action_space.legal_mask(new).all()
     best = s.train_X[torch.argsort(s.train_Y[:, 0], descending=True)[:5]]
     gap = torch.cdist(s.space.encode(new), best).min(dim=1).values

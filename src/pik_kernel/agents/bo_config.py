@@ -58,9 +58,10 @@ class CandidateConfig:
             (PHYRE's ball: :class:`~puzzles.families.phyre.priors.BallObjectPrior`).
         local_candidates: before every attempt after the first, this many new candidates
             drawn around the best imagined or real actions so far (a Gaussian of
-            ``local_scale`` in the unit encoding's continuous columns, the category kept):
-            where a solution's region is far smaller than the spacing of the Sobol points, a
-            near miss is refined instead of waiting for a lucky draw. 0: none.
+            ``local_scale`` in the unit encoding's continuous columns, the category kept),
+            replacing the previous attempt's: where a solution's region is far smaller than
+            the spacing of the Sobol points, a near miss is refined instead of waiting for a
+            lucky draw. 0: none.
         local_scale: standard deviation of those draws, in units of the action space's range.
         local_centres: how many of the best actions so far the local draws surround.
     """

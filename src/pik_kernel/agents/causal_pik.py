@@ -95,6 +95,7 @@ class _State:
     rows: list[tuple[Any, bool]] = field(default_factory=list)  # per row: action, real?
     cand_actions: list[Any] = field(default_factory=list)
     cand_X: Tensor | None = None
+    n_base: int = 0  # candidates before the local ones (the Sobol points and prior draws)
     mental_calls: int = 0
     rounds: int = 0  # rounds of mental simulation so far
     hyper: dict[str, Tensor] = field(default_factory=dict)
@@ -202,7 +203,7 @@ class BOAgent(BaseAgent):
             extra = state.prior.sample_batch(state.puzzle, c.prior_candidates, rng)
             actions = actions + extra
             X = torch.cat([X, state.space.encode(extra)])
-        state.cand_actions, state.cand_X = actions, X
+        state.cand_actions, state.cand_X, state.n_base = actions, X, len(actions)
         if state.effects is not None and len(actions):
             t = time.perf_counter()
             state.effects.prefetch(X)  # the candidates' effects, ahead of use
@@ -222,11 +223,15 @@ class BOAgent(BaseAgent):
         return top[0] if top else state.cand_actions[keep[int(rng.integers(len(keep)))]]
 
     def _local_candidates(self, state: _State, rng: np.random.Generator) -> None:
-        r"""Add ``local_candidates`` legal candidates drawn around the best-scoring actions of
-        the GP's data (see :class:`~pik_kernel.agents.bo_config.CandidateConfig`)."""
+        r"""Replace the previous attempt's local candidates by ``local_candidates`` legal ones
+        drawn around the best-scoring actions of the GP's data (see
+        :class:`~pik_kernel.agents.bo_config.CandidateConfig`), so that the pool the
+        acquisition ranks stays the same size."""
         c = self.config.candidates
         if not c.local_candidates or not len(state.train_Y):
             return
+        state.cand_actions = state.cand_actions[:state.n_base]
+        state.cand_X = state.cand_X[:state.n_base]
         top = torch.argsort(state.train_Y[:, 0], descending=True, stable=True)[:c.local_centres]
         centres = state.train_X[top]
         X = centres[torch.as_tensor(rng.integers(len(centres), size=c.local_candidates))]
