@@ -149,3 +149,16 @@ def test_solver_defaults_leave_chipmunk_alone():
     assert Solver().angular_damping == 0 and Solver().restitution_threshold == 0
     with pytest.raises(ValueError):
         Solver(iterations=0)
+
+
+def test_fold_bootstrap_brackets_the_mean_over_folds():
+    from pik_kernel.bench.phyre import fold_bootstrap
+
+    protocol = PhyreProtocol("cross", (0, 1), 2)
+    tasks_ = protocol.all_tasks()
+    records = [_record("x", t, 0, (i % 3) + 1 if i % 2 else None) for i, t in enumerate(tasks_)]
+    lo, hi = fold_bootstrap(records, protocol, draws=500)["x"]
+    mean = np.mean(list(fold_auccess(records, protocol)["x"].values()))
+    assert lo <= mean <= hi and lo < hi
+    same = [_record("y", t, 0, 1) for t in tasks_]
+    assert fold_bootstrap(same, protocol, draws=50)["y"] == (100.0, 100.0)

@@ -28,8 +28,8 @@ from pik_kernel.auccess import auccess
 from pik_kernel.bench.summary import _attempts_to_solve, _dedupe
 from puzzles.families.phyre import tasks
 
-__all__ = ["BO_AGENTS", "PUBLISHED", "SSUP_PHYRE", "PhyreProtocol", "fold_auccess",
-           "fold_cells", "fold_markdown", "mean_std",
+__all__ = ["BO_AGENTS", "PHYRE_NOISE", "PRESETS", "PUBLISHED", "SSUP_PHYRE", "PhyreProtocol",
+           "fold_auccess", "fold_bootstrap", "fold_cells", "fold_markdown", "mean_std",
            "phyre_agent_config"]
 
 BO_AGENTS = ("causal-pik", "causal-pik-oracle", "causal-pik-paper", "rbf", "rbf-paper")
@@ -170,6 +170,38 @@ def fold_auccess(records: Iterable[Mapping[str, Any]], protocol: PhyreProtocol,
                      if pattern.format(fold=k) in solves}
     return {agent: {k: v for k, v in per.items() if v is not None}
             for agent, per in rows.items()}
+
+
+def fold_bootstrap(records: Iterable[Mapping[str, Any]], protocol: PhyreProtocol,
+                   max_attempts: int = 100, draws: int = 2000, seed: int = 0,
+                   level: float = 0.95) -> dict[str, tuple[float, float]]:
+    r"""``{label: (low, high)}``: a percentile bootstrap interval of the mean over folds of
+    AUCCESS, resampling each fold's tasks with replacement (``draws`` times).
+
+    Args:
+        records: the runs (grouped by ``label``, else agent, as :func:`fold_auccess`).
+        protocol: the folds and their tasks.
+        max_attempts: AUCCESS's ``K`` (the first ``K`` attempts are read).
+        draws: bootstrap resamples.
+        seed: the resampling's seed.
+        level: the interval's coverage.
+    """
+    solves: dict[str, dict[str, list[int | None]]] = defaultdict(lambda: defaultdict(list))
+    for r in _dedupe(records):
+        n = _attempts_to_solve(r)
+        solves[r.get("label") or r["agent"]][r["puzzle"]].append(
+            n if n is not None and n <= max_attempts else None)
+    rng = np.random.default_rng(seed)
+    out = {}
+    for label, by_task in solves.items():
+        folds = [np.array([auccess(by_task[t], max_attempts) for t in protocol.fold_tasks(k)
+                           if t in by_task]) for k in protocol.folds]
+        folds = [f for f in folds if len(f)]
+        means = [np.mean([f[rng.integers(len(f), size=len(f))].mean() for f in folds])
+                 for _ in range(draws)]
+        tail = 100 * (1 - level) / 2
+        out[label] = (float(np.percentile(means, tail)), float(np.percentile(means, 100 - tail)))
+    return out
 
 
 def mean_std(values: Sequence[float]) -> tuple[float, float]:
