@@ -162,3 +162,28 @@ def test_fold_bootstrap_brackets_the_mean_over_folds():
     assert lo <= mean <= hi and lo < hi
     same = [_record("y", t, 0, 1) for t in tasks_]
     assert fold_bootstrap(same, protocol, draws=50)["y"] == (100.0, 100.0)
+
+
+def test_the_phyre_manifest_matches_its_archives():
+    from pathlib import Path
+
+    from pik_kernel.bench import read_results
+    from pik_kernel.bench.manifest import describe_records, load_manifest
+    from pik_kernel.bench.registry import AGENTS
+
+    folder = Path(__file__).resolve().parents[1] / "docs" / "results" / "phyre"
+    manifest = load_manifest(folder / "MANIFEST.json")
+    assert sorted(e.file for e in manifest.values()) == sorted(
+        p.name for p in folder.glob("*.jsonl.gz"))
+    for entry in manifest.values():
+        records = read_results(folder / entry.file)
+        labels = {r.get("label") or r["agent"] for r in records}
+        want = ({entry.label.format(fold=k) for k in range(10)} if "{fold}" in entry.label
+                else {entry.label})
+        assert labels == want, entry.file
+        facts = describe_records(records)
+        assert (entry.agent, entry.config, entry.seeds) == (
+            facts["agent"], facts["config"], facts["seeds"]), entry.file
+        assert entry.agent in AGENTS and entry.note.endswith(".")
+        assert "pik-bench phyre --agent " + entry.agent in entry.command
+        assert f"--out results/{entry.file.removesuffix('.gz')}" in entry.command
