@@ -20,6 +20,7 @@ import numpy as np
 from pik_kernel.action_space import TensorActionSpace
 from pik_kernel.effects import EffectParams, SimulatorEffects
 from puzzles.families.phyre import FAMILY
+from puzzles.families.phyre.tasks import first_tasks
 
 SCALE = 256 / 600  # PHYRE's scene against Virtual Tools'
 
@@ -42,11 +43,10 @@ def main() -> None:
     ap.add_argument("--split", default="cross:0:train")
     ap.add_argument("--actions", type=int, default=100)
     args = ap.parse_args()
-    first: dict[str, str] = {}
-    for task in FAMILY.puzzle_names(args.split):
-        first.setdefault(task.partition(":")[0], task)
+    first = first_tasks(args.split, 1)
     share: dict[str, dict[str, float]] = defaultdict(dict)
-    for template, task in sorted(first.items()):
+    for task in first:
+        template = task.partition(":")[0]
         puzzle = FAMILY.load_puzzle(task)
         space = TensorActionSpace(puzzle)
         actions, X = space.sobol_candidates(args.actions, seed=0, snap=0.0)

@@ -22,9 +22,11 @@ from collections import defaultdict
 from dataclasses import replace
 
 import numpy as np
+from phyre_common import draws, nudged, parser
 
 from pik_kernel.agents.mental import mental_noise
-from puzzles.families.phyre import FAMILY, BallAction
+from puzzles.families.phyre import FAMILY
+from puzzles.families.phyre.tasks import first_tasks
 from puzzles.noise import MentalSimulator, NoiseParams
 
 BASE = mental_noise()
@@ -41,53 +43,40 @@ SETTINGS = {
 
 def probes(task: str, args: argparse.Namespace, rng: np.random.Generator):
     puzzle = FAMILY.load_puzzle(task)
-    space, prior = puzzle.action_space, puzzle.action_space.default_prior()
-    draws = [space.sample_legal(rng) for _ in range(args.search // 2)]
-    draws += prior.sample_many(puzzle, args.search - len(draws), rng)
-    solved = [a for a in draws if puzzle.run(a, record=False).solved][:10]
+    solved = [a for a in draws(puzzle, args.search, rng) if puzzle.run(a, record=False).solved]
+    solved = solved[:10]
     near = []
     for a in solved:
         for _ in range(20):
-            d = rng.uniform(-2, 2, 3)
-            b = BallAction(a.x + d[0] / 255, a.y + d[1] / 255, a.r + d[2] / 30)
-            if space.is_legal(b) and not puzzle.run(b, record=False).solved:
+            b = nudged(puzzle, a, 2.0, rng)
+            if b is not None and not puzzle.run(b, record=False).solved:
                 near.append(b)
                 break
-    others = prior.sample_many(puzzle, 10, rng)
+    others = puzzle.action_space.default_prior().sample_many(puzzle, 10, rng)
     actions = solved + near + others
     return puzzle, actions, [puzzle.run(a, record=False).solved for a in actions]
 
 
 def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--split", default="cross:0:train")
-    ap.add_argument("--tasks-per-template", type=int, default=2)
-    ap.add_argument("--search", type=int, default=300)
-    ap.add_argument("--worlds", type=int, default=3)
-    ap.add_argument("--seed", type=int, default=0)
-    args = ap.parse_args()
+    args = parser(__doc__, search=300, worlds=3).parse_args()
     rng = np.random.default_rng(args.seed)
-    per: dict[str, list[str]] = defaultdict(list)
-    for task in FAMILY.puzzle_names(args.split):
-        if len(per[task[:5]]) < args.tasks_per_template:
-            per[task[:5]].append(task)
+    tasks = first_tasks(args.split, args.tasks_per_template)
     tally = {name: defaultdict(int) for name in SETTINGS}
     n_probes = n_real = 0
-    for tasks in per.values():
-        for task in tasks:
-            puzzle, actions, real = probes(task, args, rng)
-            n_probes += len(actions)
-            n_real += sum(real)
-            for name, noise in SETTINGS.items():
-                sim = MentalSimulator(puzzle, noise, seed=args.seed)
-                t = tally[name]
-                for a, r in zip(actions, real, strict=True):
-                    k = sum(x.solved for x in sim.run_many(a, args.worlds, seed=0, record=False))
-                    t["all"] += k == args.worlds
-                    t["all_real"] += (k == args.worlds) and r
-                    t["any"] += k > 0
-                    t["any_real"] += (k > 0) and r
-    print(f"{args.split}: {sum(map(len, per.values()))} tasks, {n_probes} probes, {n_real} real "
+    for task in tasks:
+        puzzle, actions, real = probes(task, args, rng)
+        n_probes += len(actions)
+        n_real += sum(real)
+        for name, noise in SETTINGS.items():
+            sim = MentalSimulator(puzzle, noise, seed=args.seed)
+            t = tally[name]
+            for a, r in zip(actions, real, strict=True):
+                k = sum(x.solved for x in sim.run_many(a, args.worlds, seed=0, record=False))
+                t["all"] += k == args.worlds
+                t["all_real"] += (k == args.worlds) and r
+                t["any"] += k > 0
+                t["any_real"] += (k > 0) and r
+    print(f"{args.split}: {len(tasks)} tasks, {n_probes} probes, {n_real} real "
           f"solutions; {args.worlds} imagined worlds each\n")
     print("| noise | solved in all worlds | precision | recall | in any world | precision | "
           "recall |")

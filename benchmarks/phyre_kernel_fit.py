@@ -20,10 +20,12 @@ from __future__ import annotations
 
 import argparse
 import math
+import warnings
 from collections import defaultdict
 
 import numpy as np
 import torch
+from phyre_common import draws, nudged, parser
 from scipy.stats import spearmanr
 
 from pik_kernel.action_space import TensorActionSpace
@@ -31,24 +33,16 @@ from pik_kernel.agents.causal_pik import CausalPIKAgent, RBFBOAgent
 from pik_kernel.bench.phyre import PHYRE_NOISE, PhyreProtocol
 from pik_kernel.effects import CachedEffects, make_effect_model
 from pik_kernel.gp import fit_model
-from puzzles.families.phyre import FAMILY, BallAction
+from puzzles.families.phyre import FAMILY
 from puzzles.noise import NoiseParams
 from puzzles.score import score
-
-
-def _draws(puzzle, n: int, rng: np.random.Generator) -> list:
-    space, prior = puzzle.action_space, puzzle.action_space.default_prior()
-    return prior.sample_many(puzzle, n - n // 2, rng) + [space.sample_legal(rng)
-                                                          for _ in range(n // 2)]
 
 
 def _near(puzzle, actions: list, n: int, rng: np.random.Generator) -> list:
     out = []
     while len(out) < n:
-        a = actions[int(rng.integers(len(actions)))]
-        d = rng.uniform(-3, 3, 3)
-        b = BallAction(a.x + d[0] / 255, a.y + d[1] / 255, a.r + d[2] / 30)
-        if puzzle.action_space.is_legal(b):
+        b = nudged(puzzle, actions[int(rng.integers(len(actions)))], 3.0, rng)
+        if b is not None:
             out.append(b)
     return out
 
@@ -61,15 +55,16 @@ def _fit_eval(agent, X, Y, Xt, Yt, effects, space) -> tuple[float, float]:
         mean, var = post.mean.squeeze(-1), post.variance.squeeze(-1).clamp_min(1e-9)
     y = Yt.squeeze(-1)
     lpd = float((-0.5 * (torch.log(2 * math.pi * var) + (y - mean) ** 2 / var)).mean())
-    rho = 0.0 if float(y.std()) == 0 else float(spearmanr(mean.numpy(), y.numpy()).statistic)
+    constant = float(y.std()) == 0 or float(mean.std()) == 0
+    rho = 0.0 if constant else float(spearmanr(mean.numpy(), y.numpy()).statistic)
     return lpd, rho
 
 
 def task_row(task: str, args: argparse.Namespace, rng: np.random.Generator) -> dict:
     puzzle = FAMILY.load_puzzle(task)
     space = TensorActionSpace(puzzle)
-    train = _draws(puzzle, args.train, rng)
-    test = _draws(puzzle, args.test, rng) + _near(puzzle, train, args.near, rng)
+    train = draws(puzzle, args.train, rng)
+    test = draws(puzzle, args.test, rng) + _near(puzzle, train, args.near, rng)
     X, Xt = space.encode(train), space.encode(test)
     Y = torch.tensor([[score(puzzle, puzzle.run(a))] for a in train], dtype=X.dtype)
     Yt = torch.tensor([[score(puzzle, puzzle.run(a))] for a in test], dtype=X.dtype)
@@ -84,14 +79,10 @@ def task_row(task: str, args: argparse.Namespace, rng: np.random.Generator) -> d
 
 
 def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap = parser(__doc__, split=False, train=10, test=40, near=20)
     ap.add_argument("--folds", nargs="+", type=int, default=[0, 1])
-    ap.add_argument("--tasks-per-template", type=int, default=2)
-    ap.add_argument("--train", type=int, default=10)
-    ap.add_argument("--test", type=int, default=40)
-    ap.add_argument("--near", type=int, default=20)
-    ap.add_argument("--seed", type=int, default=0)
     args = ap.parse_args()
+    warnings.simplefilter("ignore")  # gpytorch's numerical warnings, once per fit
     rng = np.random.default_rng(args.seed)
     tasks = PhyreProtocol("cross", tuple(args.folds), args.tasks_per_template).all_tasks()
     rows = [task_row(t, args, rng) for t in tasks]
@@ -100,14 +91,20 @@ def main() -> None:
         by[r["task"][:5]].append(r)
     print(f"cross folds {args.folds}: {len(rows)} test tasks; {args.train} training actions, "
           f"{args.test + args.near} held out per task\n")
-    print("| template | with effect | log density: kernel | RBF | Spearman: kernel | RBF |")
-    print("|---|---:|---:|---:|---:|---:|")
+    print("| template | tasks | with effect | log density: kernel | RBF | kernel's higher | "
+          "Spearman: kernel | RBF |")
+    print("|---|---:|---:|---:|---:|---:|---:|---:|")
     for name, group in [*sorted(by.items()), ("all", rows)]:
-        m = {k: np.mean([r[k][i] for r in group]) for k in ("kernel", "rbf") for i in (0,)}
+        m = {k: np.median([r[k][0] for r in group]) for k in ("kernel", "rbf")}
         s = {k: np.mean([r[k][1] for r in group]) for k in ("kernel", "rbf")}
+        wins = np.mean([r["kernel"][0] > r["rbf"][0] for r in group])
         moved = np.mean([r["moved"] for r in group])
-        print(f"| {name} | {100 * moved:.0f}% | {m['kernel']:.2f} | {m['rbf']:.2f} | "
-              f"{s['kernel']:.2f} | {s['rbf']:.2f} |")
+        print(f"| {name} | {len(group)} | {100 * moved:.0f}% | {m['kernel']:.2f} | "
+              f"{m['rbf']:.2f} | {100 * wins:.0f}% | {s['kernel']:.2f} | {s['rbf']:.2f} |")
+    print("\nLog density: the median over tasks of the held-out mean log predictive density "
+          "(a few overconfident fits reach -1e5, so the mean says little); kernel's higher: "
+          "the share of tasks where the kernel's is higher; Spearman: the mean over tasks "
+          "(0 where a prediction or the scores are constant).")
 
 
 if __name__ == "__main__":

@@ -21,12 +21,13 @@ every objective, so only the unsolved are ordered differently), the table gives:
 from __future__ import annotations
 
 import argparse
-from collections import defaultdict
 
 import numpy as np
+from phyre_common import draws, nudged, parser
 from scipy.stats import rankdata, spearmanr
 
 from puzzles.families.phyre import FAMILY, BallAction
+from puzzles.families.phyre.tasks import first_tasks
 from puzzles.score import OBJECTIVES
 
 
@@ -49,21 +50,13 @@ def _spearman(x: np.ndarray, y: np.ndarray) -> float:
 def task_rows(task: str, args: argparse.Namespace, rng: np.random.Generator) -> list[dict]:
     puzzle = FAMILY.load_puzzle(task)
     space = puzzle.action_space
-    prior = space.default_prior()
-    draws = [space.sample_legal(rng) for _ in range(args.search // 2)]
-    draws += prior.sample_many(puzzle, args.search - len(draws), rng)
-    solutions = [a for a in draws if puzzle.run(a, record=False).solved]
+    solutions = [a for a in draws(puzzle, args.search, rng) if puzzle.run(a, record=False).solved]
     if not solutions:
         return []
     sol_px = np.array([_px(a) for a in solutions])
     probe: list[BallAction] = []
     for a in solutions[:5]:
-        for _ in range(args.near):
-            d = rng.normal(size=3)
-            d *= rng.uniform(0, args.radius) / np.linalg.norm(d)
-            b = BallAction(a.x + d[0] / 255, a.y + d[1] / 255, a.r + d[2] / 30)
-            if space.is_legal(b):
-                probe.append(b)
+        probe += [b for _ in range(args.near) if (b := nudged(puzzle, a, args.radius, rng))]
     probe += [space.sample_legal(rng) for _ in range(args.near * min(len(solutions), 5))]
     rows = []
     for a in probe:
@@ -77,22 +70,12 @@ def task_rows(task: str, args: argparse.Namespace, rng: np.random.Generator) -> 
 
 
 def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--split", default="cross:0:train")
-    ap.add_argument("--tasks-per-template", type=int, default=2)
-    ap.add_argument("--search", type=int, default=400)
-    ap.add_argument("--near", type=int, default=20)
-    ap.add_argument("--radius", type=float, default=3.0)
-    ap.add_argument("--seed", type=int, default=0)
-    args = ap.parse_args()
+    args = parser(__doc__, search=400, near=20, radius=3.0).parse_args()
     rng = np.random.default_rng(args.seed)
-    per: dict[str, list[str]] = defaultdict(list)
-    for task in FAMILY.puzzle_names(args.split):
-        if len(per[task[:5]]) < args.tasks_per_template:
-            per[task[:5]].append(task)
-    rows = [r for tasks in per.values() for t in tasks for r in task_rows(t, args, rng)]
+    tasks = first_tasks(args.split, args.tasks_per_template)
+    rows = [r for t in tasks for r in task_rows(t, args, rng)]
     solved_tasks = len({r["task"] for r in rows})
-    print(f"{args.split}: {sum(map(len, per.values()))} tasks, {solved_tasks} with a solution "
+    print(f"{args.split}: {len(tasks)} tasks, {solved_tasks} with a solution "
           f"found in {args.search} draws; {len(rows)} unsolved probes (near: within "
           f"{args.radius} px of a solution; far: uniform)\n")
     print("| objective | exactly 0 | below 0.05 | Spearman with closeness "

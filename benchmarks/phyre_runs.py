@@ -9,7 +9,8 @@ and a 95 % bootstrap interval of the mean, resampling each fold's tasks); then p
 the share of tasks solved, solved at the first attempt and the median attempts to the first
 solve; then, for agents that note the imagined score of each executed action
 ("attempt k: imagined score s"), the share of attempts executed at an imagined score of at
-least 0.99 that solved for real, against the others'.
+least 0.99 that solved for real, against the others'; and the noisy mental rollouts each
+agent spent per episode and per attempt.
 """
 
 from __future__ import annotations
@@ -24,6 +25,20 @@ from pik_kernel.bench import read_results
 from pik_kernel.bench.phyre import PhyreProtocol, fold_auccess, fold_bootstrap, mean_std
 
 IMAGINED = re.compile(r"attempt (\d+): imagined score ([\d.]+)")
+BO_ROLLOUTS = re.compile(r"mental rollouts: (\d+).*")
+SSUP_ROLLOUTS = re.compile(r"attempt \d+: (\d+) noisy rollouts.*")
+
+
+def mental_rollouts(record: dict) -> int:
+    """Noisy mental rollouts of an episode, from its notes (Causal-PIK's total or SSUP's per
+    attempt)."""
+    total = 0
+    for n in record.get("notes", []):
+        if m := BO_ROLLOUTS.fullmatch(n):
+            return int(m.group(1))
+        if m := SSUP_ROLLOUTS.fullmatch(n):
+            total += int(m.group(1))
+    return total
 
 
 def main() -> None:
@@ -80,6 +95,15 @@ def main() -> None:
         if hi + lo:
             print(f"| {label} | {hi} | {100 * hi_ok / max(hi, 1):.0f}% | {lo} | "
                   f"{100 * lo_ok / max(lo, 1):.1f}% |")
+    print("\nImagination's budget: noisy mental rollouts per episode and per real attempt "
+          "(the warm-up's included)\n")
+    print("| agent | per episode (mean) | per attempt |")
+    print("|---|---:|---:|")
+    for label, recs in by_label.items():
+        rollouts = [mental_rollouts(r) for r in recs]
+        attempts = sum(len(r["attempts"]) for r in recs)
+        if sum(rollouts):
+            print(f"| {label} | {np.mean(rollouts):.0f} | {sum(rollouts) / attempts:.1f} |")
 
 
 if __name__ == "__main__":

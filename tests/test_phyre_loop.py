@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from test_rollout_loop import _both_loops  # the C loop (its calls counted), then Python's
 
 import puzzles.rollout as rollout_module
 from puzzles.families.phyre import FAMILY
@@ -41,25 +42,6 @@ def _identical(a: Rollout, b: Rollout) -> bool:
             and a.names == b.names and a.placed == b.placed
             and all(np.array_equal(getattr(a, f), getattr(b, f))
                     for f in ("times", "positions", "angles", "velocities")))
-
-
-def _both_loops(run) -> tuple[Rollout, Rollout, int]:
-    r"""``run()`` with the loop in C (counting the C loop's calls) and in Python."""
-    calls = []
-    loop = rollout_module._compiled_loop
-
-    def spy(*args):
-        calls.append(1)
-        return loop(*args)
-
-    rollout_module._compiled_loop = spy
-    try:
-        fast = run()
-    finally:
-        rollout_module._compiled_loop = loop
-    with prefer_compiled_loop(False):
-        slow = run()
-    return fast, slow, len(calls)
 
 
 @compiled
@@ -96,16 +78,6 @@ def test_phyre_solving_and_failing_actions_are_the_same_in_either_loop(template)
             assert _identical(fast, slow)
     finally:
         rollout_module._GAP_MARGIN = margin
-
-
-@compiled
-def test_the_python_loop_stays_reachable():
-    puzzle = _puzzle("00007")
-    _, _, calls = _both_loops(lambda: puzzle.run(None))
-    assert calls == 1
-    with prefer_compiled_loop(False):
-        _, _, calls = _both_loops(lambda: puzzle.run(None))
-    assert calls == 0
 
 
 def _solved(puzzle, rng, tries: int = 400):

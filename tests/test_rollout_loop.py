@@ -78,11 +78,15 @@ def test_contact_and_any_object_timers_are_the_same_in_either_loop(goal):
     assert any(puzzle.run(a).solved for a in actions)  # the timer does run to a win
 
 
-def test_the_loop_runs_in_python_without_the_compiled_reads():
-    puzzle = load_puzzle("Basic")
+@pytest.mark.parametrize("name, switch", [("Basic", prefer_compiled_reads),
+                                          ("phyre:00007:008", prefer_compiled_loop)])
+def test_the_loop_runs_in_python_when_switched_off(name, switch):
+    from puzzles.families import load_puzzle as load_any
+
+    puzzle = load_any(name)
     _, _, calls = _both_loops(lambda: puzzle.run(None))
     assert calls == 1
-    with prefer_compiled_reads(False):
+    with switch(False):
         _, _, calls = _both_loops(lambda: puzzle.run(None))
     assert calls == 0
 

@@ -315,18 +315,27 @@ def hold_score(puzzle: Puzzle, rollout: Rollout, beta: float = DEFAULT_BETA,
     Args:
         puzzle, rollout, beta, unsolved_scale, d_0: as for :func:`paper_score`.
     """
+    end = _terminal(rollout, beta, unsolved_scale)
+    if end is not None:
+        return end
+    f = shaped_value(*_distances(puzzle, rollout, d_0), beta)
+    must = puzzle.spec.goal.duration
+    part = min(rollout.goal_held / must, 1.0) if must > 0 else 0.0
+    return unsolved_scale * 0.5 * (f + part)
+
+
+def _terminal(rollout: Rollout, beta: float, unsolved_scale: float) -> float | None:
+    """The arguments checked; 1 for a solved rollout, 0 for an illegal one, else None."""
     _check_beta(beta)
     _check_scale(unsolved_scale)
     if rollout.solved:
         return 1.0
-    if rollout.status == ILLEGAL:
-        return 0.0
-    if d_0 is None:
-        d_0 = baseline_distance(puzzle)
-    f = shaped_value(goal_distance(puzzle, rollout), d_0, beta)
-    must = puzzle.spec.goal.duration
-    part = min(rollout.goal_held / must, 1.0) if must > 0 else 0.0
-    return unsolved_scale * 0.5 * (f + part)
+    return 0.0 if rollout.status == ILLEGAL else None
+
+
+def _distances(puzzle: Puzzle, rollout: Rollout, d_0: float | None) -> tuple[float, float]:
+    """``(d_c, d_0)``; ``d_0`` the true baseline's unless given."""
+    return goal_distance(puzzle, rollout), baseline_distance(puzzle) if d_0 is None else d_0
 
 
 def paper_score(puzzle: Puzzle, rollout: Rollout, beta: float = DEFAULT_BETA,
@@ -350,15 +359,10 @@ def paper_score(puzzle: Puzzle, rollout: Rollout, beta: float = DEFAULT_BETA,
         ValueError: ``beta > 0``, a bad ``unsolved_scale``, or an unsolved legal rollout with no
             recorded trajectory.
     """
-    _check_beta(beta)
-    _check_scale(unsolved_scale)
-    if rollout.solved:
-        return 1.0
-    if rollout.status == ILLEGAL:
-        return 0.0
-    if d_0 is None:
-        d_0 = baseline_distance(puzzle)
-    return score_from_distances(goal_distance(puzzle, rollout), d_0, False, beta, unsolved_scale)
+    end = _terminal(rollout, beta, unsolved_scale)
+    if end is not None:
+        return end
+    return score_from_distances(*_distances(puzzle, rollout, d_0), False, beta, unsolved_scale)
 
 
 def imagined_score(puzzle: Puzzle, sim: MentalSimulator, action: Any, seed: int,

@@ -16,8 +16,8 @@ from pathlib import Path
 from puzzles.families.phyre.physics import BALL_TOUCHING_THRESHOLD, PHYRE_WORLD
 from puzzles.spec import PuzzleSpec, parse_spec
 
-__all__ = ["DATA", "FOLD_PARTS", "SETUPS", "fold", "split_names", "split_tasks", "task_ids",
-           "task_spec", "templates"]
+__all__ = ["DATA", "FOLD_PARTS", "SETUPS", "first_tasks", "fold", "split_names", "split_tasks",
+           "task_ids", "task_spec", "templates"]
 
 DATA = Path(__file__).parent / "data"
 SETUPS = {"cross": "ball_cross_template", "within": "ball_within_template"}
@@ -118,3 +118,12 @@ def split_tasks(split: str) -> list[str]:
         raise ValueError(f"unknown PHYRE split {split!r}; splits are 'SETUP:K:PART' with SETUP "
                          f"in {list(SETUPS)}, K in 0-9, PART in {list(FOLD_PARTS)}, or 'all'")
     return list(fold(setup, int(seed))[part])
+
+
+def first_tasks(split: str, per_template: int) -> list[str]:
+    r"""The first ``per_template`` tasks (in the split's order) of each template of a split,
+    templates in order."""
+    by_template: dict[str, list[str]] = {}
+    for task in split_tasks(split):
+        by_template.setdefault(task.partition(":")[0], []).append(task)
+    return [t for tpl in sorted(by_template) for t in by_template[tpl][:per_template]]
