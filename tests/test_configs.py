@@ -27,8 +27,8 @@ from pik_kernel.configs import flat_fields
 from pik_kernel.effects import EffectParams
 from puzzles.noise import NoiseParams
 
-REMOVED = ["refresh_candidates", "warm_start", "effect_jobs", "local_sigma", "confirm_top",
-           "confirm_samples", "choose_by"]
+REMOVED = ["refresh_candidates", "warm_start", "effect_jobs", "local_candidates",
+           "local_centres", "local_sigma", "confirm_top", "confirm_samples", "choose_by"]
 
 
 def test_of_sets_fields_by_their_own_names():

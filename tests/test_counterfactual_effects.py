@@ -85,33 +85,11 @@ def test_counterfactual_effects_separate_actions_that_change_nothing():
 def test_an_imagined_solution_is_executed_at_once():
     puzzle = PHYRE.load_puzzle("00008:029")
     cfg = CausalPIKConfig(deliberation=DeliberationConfig(act_on_imagined=True),
-                          candidates=CandidateConfig(num_candidates=32, prior_candidates=32,
-                                                     local_candidates=16))
+                          candidates=CandidateConfig(num_candidates=32, prior_candidates=32))
     ep = run_episode(oracle_causal_pik(cfg), puzzle, max_attempts=3, seed=0)
     assert any("own prior BallObjectPrior" in n for n in ep.notes)
     imagined = [n for n in ep.notes if "imagined solution" in n]
     assert imagined and imagined[0].startswith("attempt 1:")
-
-
-def test_local_candidates_are_legal_untried_and_near_the_best_actions():
-    puzzle = PHYRE.load_puzzle(TASK)
-    cfg = CausalPIKConfig(candidates=CandidateConfig(num_candidates=16, prior_candidates=0,
-                                                     local_candidates=20, local_scale=0.01))
-    agent = oracle_causal_pik(cfg)
-    with agent.context(0):
-        episode = agent.begin(puzzle, 0, [])
-        s = episode.state
-        before = len(s.cand_actions)
-        agent._local_candidates(s, np.random.default_rng(1))
-        new = s.cand_actions[before:]
-        agent._local_candidates(s, np.random.default_rng(2))  # replaces them
-        again = s.cand_actions[before:]
-    assert 0 < len(new) <= 20 and len(s.cand_X) == len(s.cand_actions) == before + len(again)
-    assert not set(new) & set(again)
-    assert puzzle.action_space.legal_mask(new).all()
-    best = s.train_X[torch.argsort(s.train_Y[:, 0], descending=True)[:5]]
-    gap = torch.cdist(s.space.encode(new), best).min(dim=1).values
-    assert float(gap.max()) < 0.1
 
 
 def test_phyre_scores_by_the_hold_objective_and_vt_by_the_paper():

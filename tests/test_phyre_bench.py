@@ -69,7 +69,7 @@ def test_fold_auccess_is_the_mean_over_the_folds_tasks_and_reads_k():
 def test_presets_imagine_by_default_and_keep_user_overrides():
     imagine = phyre_agent_config("rbf", None)
     assert imagine["deliberation"] == {"act_on_imagined": True}
-    assert imagine["candidates"]["local_candidates"] > 0
+    assert imagine["mental"]["noise"]["position_moving"] == 1.25
     assert phyre_agent_config("rbf", None, "real-only") == {"deliberation": {"simulate": False}}
     cfg = phyre_agent_config("causal-pik", {"deliberation": {"beta": 4.0}, "gp": {"jitter": 0.1}},
                              "real-only")

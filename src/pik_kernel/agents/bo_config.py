@@ -56,14 +56,6 @@ class CandidateConfig:
             tool placements, or :class:`~puzzles.actions.UniformPrior`); on a space it cannot
             sample, the space's own :meth:`~puzzles.actions.ActionSpace.default_prior` is used
             (PHYRE's ball: :class:`~puzzles.families.phyre.priors.BallObjectPrior`).
-        local_candidates: before every attempt after the first, this many new candidates
-            drawn around the best imagined or real actions so far (a Gaussian of
-            ``local_scale`` in the unit encoding's continuous columns, the category kept),
-            replacing the previous attempt's: where a solution's region is far smaller than
-            the spacing of the Sobol points, a near miss is refined instead of waiting for a
-            lucky draw. 0: none.
-        local_scale: standard deviation of those draws, in units of the action space's range.
-        local_centres: how many of the best actions so far the local draws surround.
     """
 
     num_prior: int = 9
@@ -73,17 +65,12 @@ class CandidateConfig:
     prior_candidates: int = 250
     refresh: bool = False
     prior: ObjectPrior | UniformPrior = field(default_factory=_default_prior)
-    local_candidates: int = 0
-    local_scale: float = 0.02
-    local_centres: int = 5
 
     def __post_init__(self) -> None:
         for name in ("num_prior", "prior_samples", "num_candidates"):
             check_int(f"CandidateConfig.{name}", getattr(self, name))
         check_int("CandidateConfig.prior_candidates", self.prior_candidates, low=0)
-        check_int("CandidateConfig.local_candidates", self.local_candidates, low=0)
-        check_int("CandidateConfig.local_centres", self.local_centres)
-        check_real("CandidateConfig.local_scale", self.local_scale, strict=True)
+
         check_real("CandidateConfig.snap", self.snap)
 
 

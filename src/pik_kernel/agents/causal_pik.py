@@ -95,7 +95,6 @@ class _State:
     rows: list[tuple[Any, bool]] = field(default_factory=list)  # per row: action, real?
     cand_actions: list[Any] = field(default_factory=list)
     cand_X: Tensor | None = None
-    n_base: int = 0  # candidates before the local ones (the Sobol points and prior draws)
     mental_calls: int = 0
     rounds: int = 0  # rounds of mental simulation so far
     hyper: dict[str, Tensor] = field(default_factory=dict)
@@ -203,7 +202,7 @@ class BOAgent(BaseAgent):
             extra = state.prior.sample_batch(state.puzzle, c.prior_candidates, rng)
             actions = actions + extra
             X = torch.cat([X, state.space.encode(extra)])
-        state.cand_actions, state.cand_X, state.n_base = actions, X, len(actions)
+        state.cand_actions, state.cand_X = actions, X
         if state.effects is not None and len(actions):
             t = time.perf_counter()
             state.effects.prefetch(X)  # the candidates' effects, ahead of use
@@ -221,36 +220,6 @@ class BOAgent(BaseAgent):
             keep = [i for i, a in enumerate(state.cand_actions) if a not in state.tried]
         top = self._top_by_ucb(state, keep, attempt, rng, notes) if len(state.rows) else None
         return top[0] if top else state.cand_actions[keep[int(rng.integers(len(keep)))]]
-
-    def _local_candidates(self, state: _State, rng: np.random.Generator) -> None:
-        r"""Replace the previous attempt's local candidates by ``local_candidates`` legal ones
-        drawn around the best-scoring actions of the GP's data (see
-        :class:`~pik_kernel.agents.bo_config.CandidateConfig`), so that the pool the
-        acquisition ranks stays the same size."""
-        c = self.config.candidates
-        if not c.local_candidates or not len(state.train_Y):
-            return
-        state.cand_actions = state.cand_actions[:state.n_base]
-        state.cand_X = state.cand_X[:state.n_base]
-        top = torch.argsort(state.train_Y[:, 0], descending=True, stable=True)[:c.local_centres]
-        centres = state.train_X[top]
-        X = centres[torch.as_tensor(rng.integers(len(centres), size=c.local_candidates))]
-        cont = state.space.cont_dims
-        noise = torch.as_tensor(rng.normal(0.0, c.local_scale, (len(X), len(cont))),
-                                dtype=X.dtype)
-        X[:, cont] = (X[:, cont] + noise).clamp(0.0, 1.0)
-        actions = state.space.decode(X)
-        keep = [i for i in np.flatnonzero(state.space.legal_mask(actions))
-                if actions[i] not in state.tried]
-        if not keep:
-            return
-        new = [actions[i] for i in keep]
-        state.cand_actions = state.cand_actions + new
-        state.cand_X = torch.cat([state.cand_X, state.space.encode(new)])
-        if state.effects is not None:
-            t = time.perf_counter()
-            state.effects.prefetch(state.cand_X[-len(new):])
-            state.tick("effects", t)
 
     def _best_imagined(self, state: _State) -> tuple[float, Any] | None:
         r"""The untried action of highest mental score so far (``None``: none)."""
@@ -396,8 +365,6 @@ class _Deliberation:
         cc = self.agent.config.candidates
         if cc.refresh and attempt > 1:  # fresh Sobol points further along the same sequence
             self.agent._new_candidates(s, s.seed, self.rng, skip=(attempt - 1) * cc.num_candidates)
-        if attempt > 1:
-            self.agent._local_candidates(s, self.rng)
         action = self.agent._decide(s, attempt, self.rng, self.notes)
         imagined = s.imagined.get(action)
         self.notes.append(f"attempt {attempt}: " + ", ".join(

@@ -100,15 +100,12 @@ wide, so the Virtual Tools noise makes imagined outcomes close to coin flips; on
 fold (``benchmarks/phyre_imagination.py``) half of it gave the imagined solutions that best
 predict real ones."""
 
-BO_IMAGINE = {"deliberation": {"act_on_imagined": True},
-              "candidates": {"local_candidates": 50}, "mental": {"noise": PHYRE_NOISE},
+BO_IMAGINE = {"deliberation": {"act_on_imagined": True}, "mental": {"noise": PHYRE_NOISE},
               "effects": {"noise": {**PHYRE_NOISE, "collision_direction": 0.0,
                                     "collision_elasticity": 0.0}}}
 r"""The BO agents' PHYRE loop (preset ``"imagine"``): the defaults' imagination in
-:data:`PHYRE_NOISE`, with every imagined solution eligible to act on and 50 new candidates
-around the best actions so far before each attempt (a solution's region in PHYRE is far
-smaller than the spacing of the Sobol candidates); the oracle's fixed noisy scene has the
-same scene noise (collision noise off, as on Virtual Tools)."""
+:data:`PHYRE_NOISE`, with every imagined solution eligible to act on; the oracle's fixed noisy
+scene has the same scene noise (collision noise off, as on Virtual Tools)."""
 
 PRESETS: dict[str, dict[str, Mapping[str, Any]]] = {
     "imagine": {**dict.fromkeys(BO_AGENTS, BO_IMAGINE),
