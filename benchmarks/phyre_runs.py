@@ -22,7 +22,13 @@ from collections import defaultdict
 import numpy as np
 
 from pik_kernel.bench import read_results
-from pik_kernel.bench.phyre import PhyreProtocol, fold_auccess, fold_bootstrap, mean_std
+from pik_kernel.bench.phyre import (
+    PhyreProtocol,
+    fold_auccess,
+    fold_bootstrap,
+    fold_paired_difference,
+    mean_std,
+)
 
 IMAGINED = re.compile(r"attempt (\d+): imagined score ([\d.]+)")
 BO_ROLLOUTS = re.compile(r"mental rollouts: (\d+).*")
@@ -46,6 +52,8 @@ def main() -> None:
     ap.add_argument("files", nargs="+")
     ap.add_argument("--tasks-per-template", type=int, default=10)
     ap.add_argument("--act-threshold", type=float, default=0.99)
+    ap.add_argument("--paired", nargs=2, metavar=("FIRST", "SECOND"), default=None,
+                    help="two labels: their paired difference, on the tasks both ran")
     args = ap.parse_args()
     records = [r for f in args.files for r in read_results(f)]
     protocol = PhyreProtocol("cross", tuple(range(10)), args.tasks_per_template)
@@ -63,6 +71,12 @@ def main() -> None:
             lo, hi = cells[k][1][label]
             row += [f"{m:.1f} ± {sd:.1f}", f"[{lo:.1f}, {hi:.1f}]"]
         print("| " + " | ".join(row) + " |")
+    if args.paired:
+        first, second = args.paired
+        for k in (100, 10):
+            d, lo, hi = fold_paired_difference(records, protocol, first, second, k)
+            print(f"\n{first} - {second}, K={k}: {d:+.1f} [{lo:+.1f}, {hi:+.1f}] (paired, "
+                  "95% bootstrap over each fold's tasks)")
     templates = sorted({r["puzzle"][:5] for r in records})
     print("\nPer template: solved within 100 attempts / at the first / median attempts to solve\n")
     print("| template | " + " | ".join(by_label) + " |")

@@ -187,3 +187,21 @@ def test_the_phyre_manifest_matches_its_archives():
         assert entry.agent in AGENTS and entry.note.endswith(".")
         assert "pik-bench phyre --agent " + entry.agent in entry.command
         assert f"--out results/{entry.file.removesuffix('.gz')}" in entry.command
+
+
+def test_fold_paired_difference_is_paired_and_names_missing_labels():
+    from pik_kernel.bench.phyre import fold_paired_difference
+
+    protocol = PhyreProtocol("cross", (0, 1), 2)
+    tasks_ = protocol.all_tasks()
+    better = [_record("a", t, 0, 1) for t in tasks_]
+    worse = [_record("b", t, 0, 2 if i % 2 else None) for i, t in enumerate(tasks_)]
+    d, lo, hi = fold_paired_difference(better + worse, protocol, "a", "b", draws=300)
+    gap = np.mean([v - fold_auccess(worse, protocol)["b"][k]
+                   for k, v in fold_auccess(better, protocol)["a"].items()])
+    assert d == pytest.approx(gap) and 0 < lo <= d <= hi
+    same = fold_paired_difference(better + [dict(r, agent="c") for r in better], protocol,
+                                  "a", "c", draws=50)
+    assert same == (0.0, 0.0, 0.0)
+    with pytest.raises(ValueError, match=r"no runs labelled \['z'\]"):
+        fold_paired_difference(better, protocol, "a", "z")

@@ -29,7 +29,8 @@ from pik_kernel.bench.summary import _attempts_to_solve, _dedupe
 from puzzles.families.phyre import tasks
 
 __all__ = ["BO_AGENTS", "PHYRE_NOISE", "PRESETS", "PUBLISHED", "SSUP_PHYRE", "PhyreProtocol",
-           "fold_auccess", "fold_bootstrap", "fold_cells", "fold_markdown", "mean_std",
+           "fold_auccess", "fold_bootstrap", "fold_cells", "fold_markdown",
+           "fold_paired_difference", "mean_std",
            "phyre_agent_config"]
 
 BO_AGENTS = ("causal-pik", "causal-pik-oracle", "causal-pik-paper", "rbf", "rbf-paper")
@@ -169,6 +170,47 @@ def fold_auccess(records: Iterable[Mapping[str, Any]], protocol: PhyreProtocol,
             for agent, per in rows.items()}
 
 
+def _task_auccess(records: Iterable[Mapping[str, Any]],
+                  max_attempts: int) -> dict[str, dict[str, float]]:
+    r"""``{label: {task: AUCCESS over its runs}}``, reading the first ``max_attempts``."""
+    solves: dict[str, dict[str, list[int | None]]] = defaultdict(lambda: defaultdict(list))
+    for r in _dedupe(records):
+        n = _attempts_to_solve(r)
+        solves[r.get("label") or r["agent"]][r["puzzle"]].append(
+            n if n is not None and n <= max_attempts else None)
+    return {label: {t: auccess(v, max_attempts) for t, v in by_task.items()}
+            for label, by_task in solves.items()}
+
+
+def fold_paired_difference(records: Iterable[Mapping[str, Any]], protocol: PhyreProtocol,
+                           first: str, second: str, max_attempts: int = 100,
+                           draws: int = 2000, seed: int = 0,
+                           level: float = 0.95) -> tuple[float, float, float]:
+    r"""``(difference, low, high)``: the mean over folds of ``first``'s AUCCESS minus
+    ``second``'s on the tasks both ran, with a percentile bootstrap interval that resamples
+    each fold's tasks (the same draw for both labels: a paired comparison).
+
+    Raises:
+        ValueError: a label without runs, or no fold where both have tasks.
+    """
+    per = _task_auccess(records, max_attempts)
+    missing = [x for x in (first, second) if x not in per]
+    if missing:
+        raise ValueError(f"no runs labelled {missing}; labels are {sorted(per)}")
+    a, b = per[first], per[second]
+    folds = [np.array([a[t] - b[t] for t in protocol.fold_tasks(k) if t in a and t in b])
+             for k in protocol.folds]
+    folds = [f for f in folds if len(f)]
+    if not folds:
+        raise ValueError(f"{first!r} and {second!r} share no task of the protocol")
+    rng = np.random.default_rng(seed)
+    means = [np.mean([f[rng.integers(len(f), size=len(f))].mean() for f in folds])
+             for _ in range(draws)]
+    tail = 100 * (1 - level) / 2
+    return (float(np.mean([f.mean() for f in folds])), float(np.percentile(means, tail)),
+            float(np.percentile(means, 100 - tail)))
+
+
 def fold_bootstrap(records: Iterable[Mapping[str, Any]], protocol: PhyreProtocol,
                    max_attempts: int = 100, draws: int = 2000, seed: int = 0,
                    level: float = 0.95) -> dict[str, tuple[float, float]]:
@@ -183,16 +225,11 @@ def fold_bootstrap(records: Iterable[Mapping[str, Any]], protocol: PhyreProtocol
         seed: the resampling's seed.
         level: the interval's coverage.
     """
-    solves: dict[str, dict[str, list[int | None]]] = defaultdict(lambda: defaultdict(list))
-    for r in _dedupe(records):
-        n = _attempts_to_solve(r)
-        solves[r.get("label") or r["agent"]][r["puzzle"]].append(
-            n if n is not None and n <= max_attempts else None)
     rng = np.random.default_rng(seed)
     out = {}
-    for label, by_task in solves.items():
-        folds = [np.array([auccess(by_task[t], max_attempts) for t in protocol.fold_tasks(k)
-                           if t in by_task]) for k in protocol.folds]
+    for label, by_task in _task_auccess(records, max_attempts).items():
+        folds = [np.array([by_task[t] for t in protocol.fold_tasks(k) if t in by_task])
+                 for k in protocol.folds]
         folds = [f for f in folds if len(f)]
         means = [np.mean([f[rng.integers(len(f), size=len(f))].mean() for f in folds])
                  for _ in range(draws)]
