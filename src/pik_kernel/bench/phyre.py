@@ -97,9 +97,8 @@ PHYRE_NOISE = {"position_static": 1.25, "position_moving": 1.25, "collision_dire
                "friction": 0.05, "elasticity": 0.05}
 r"""The mental noise on PHYRE: half of every level of the agents' Virtual Tools default
 (:func:`~pik_kernel.agents.mental.mental_noise`). A PHYRE solution's region is a few pixels
-wide, so the Virtual Tools noise makes imagined outcomes close to coin flips; on a training
-fold (``benchmarks/phyre_imagination.py``) half of it gave the imagined solutions that best
-predict real ones."""
+wide, smaller in proportion than Virtual Tools', and the noise is scaled down with it
+(``benchmarks/phyre_imagination.py`` compares the levels; ``docs/phyre.md`` has the figures)."""
 
 BO_IMAGINE = {"deliberation": {"act_on_imagined": True}, "mental": {"noise": PHYRE_NOISE},
               "effects": {"noise": {**PHYRE_NOISE, "collision_direction": 0.0,
