@@ -212,7 +212,13 @@ def phyre(
     rollouts are not attempts) or not at all (``--preset real-only``); ``--config`` sets
     anything else. ``--backend real`` runs the attempts in the genuine PHYRE (agents still
     imagine on our engine)."""
-    from pik_kernel.bench.phyre import PhyreProtocol, phyre_agent_config
+    from pik_kernel.bench.phyre import (
+        NETWORK_LABEL,
+        PhyreProtocol,
+        fold_network_runs,
+        phyre_agent_config,
+        uses_fold_networks,
+    )
     from pik_kernel.bench.registry import parse_config
 
     name = label or agent
@@ -226,14 +232,21 @@ def phyre(
             _check_real_phyre()
         out = out or Path("results") / f"{family}-{setup}-{name}.jsonl"
         overrides = phyre_agent_config(agent, parse_config(config), preset)
+        per_fold = None
+        plan = [(protocol.all_tasks(), overrides, label)]
+        if uses_fold_networks(agent, overrides):  # each fold with its own network
+            plan = fold_network_runs(protocol, overrides, name)
+            per_fold = {name: NETWORK_LABEL.format(label=name, fold="{fold}")}
+        records = []
         with warnings.catch_warnings():
             warnings.showwarning = _show_warning
-            records = run_benchmark(agent, protocol.all_tasks(), runs, out,
-                                    max_attempts=max_attempts, n_jobs=jobs, executor=executor,
-                                    seed0=seed, progress=progress, agent_config=overrides,
-                                    label=label, ray_address=ray_address, family=family)
+            for tasks_, overrides_, label_ in plan:
+                records += run_benchmark(agent, tasks_, runs, out, max_attempts=max_attempts,
+                                         n_jobs=jobs, executor=executor, seed0=seed,
+                                         progress=progress, agent_config=overrides_,
+                                         label=label_, ray_address=ray_address, family=family)
         _out.print(f"{len(records)} runs in {out}")
-        _phyre_table(records, protocol)
+        _phyre_table(records, protocol, per_fold)
     except (BenchmarkError, ValueError) as err:
         raise _fail(str(err)) from None
 

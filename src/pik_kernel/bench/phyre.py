@@ -28,8 +28,9 @@ from pik_kernel.auccess import auccess
 from pik_kernel.bench.summary import _attempts_to_solve, _dedupe
 from puzzles.families.phyre import tasks
 
-__all__ = ["BO_AGENTS", "PHYRE_NOISE", "PRESETS", "PUBLISHED", "SSUP_PHYRE", "PhyreProtocol",
-           "fold_auccess", "fold_bootstrap", "fold_cells", "fold_markdown",
+__all__ = ["BO_AGENTS", "NETWORK_LABEL", "PHYRE_NOISE", "PRESETS", "PUBLISHED", "SSUP_PHYRE",
+           "PhyreProtocol", "attempt_caps", "fold_auccess", "fold_network_runs",
+           "uses_fold_networks", "fold_bootstrap", "fold_cells", "fold_markdown",
            "fold_paired_difference", "mean_std",
            "phyre_agent_config"]
 
@@ -133,6 +134,45 @@ def phyre_agent_config(agent: str, overrides: Mapping[str, Any] | None,
         else:
             base[key] = value
     return base or None
+
+
+NETWORK_LABEL = "{label}-fold{fold}-net"
+"""The label of an agent's runs with fold ``fold``'s network (:func:`fold_network_runs`)."""
+
+
+def uses_fold_networks(agent: str, overrides: Mapping[str, Any] | None) -> bool:
+    r"""Whether ``agent`` with ``overrides`` compares actions by the learned network with no
+    weights of the user's choosing: then each fold is run with its own network."""
+    from pik_kernel.bench.registry import make_agent
+
+    effects = getattr(getattr(make_agent(agent, dict(overrides or {})), "config", None),
+                      "effects", None)
+    return getattr(effects, "model", None) == "learned" and "weights" not in effects.options
+
+
+def fold_network_runs(protocol: PhyreProtocol, overrides: Mapping[str, Any] | None,
+                      label: str) -> list[tuple[list[str], dict[str, Any], str]]:
+    r"""``[(tasks, overrides, label)]``, one per fold: the fold's test tasks, ``overrides``
+    with the fold's shipped network (``phyre-<setup>-<K>``) and the label
+    :data:`NETWORK_LABEL` (a task in two folds' test sets runs once with each network).
+
+    Raises:
+        ValueError: a fold whose network is not shipped (names the shipped ones).
+    """
+    from pik_kernel.dynamics.weights import shipped_names, weights_name
+
+    runs = []
+    for k in protocol.folds:
+        weights = weights_name("phyre", f"{protocol.setup}:{k}:train")
+        if weights not in shipped_names():
+            raise ValueError(f"no shipped network for {protocol.setup}-template fold {k} "
+                             f"({weights}); shipped: {shipped_names()}")
+        base = dict(overrides or {})
+        effects = dict(base.get("effects") or {})
+        effects["options"] = {**(effects.get("options") or {}), "weights": weights}
+        runs.append((protocol.fold_tasks(k), {**base, "effects": effects},
+                     NETWORK_LABEL.format(label=label, fold=k)))
+    return runs
 
 
 def fold_auccess(records: Iterable[Mapping[str, Any]], protocol: PhyreProtocol,
@@ -243,20 +283,29 @@ def mean_std(values: Sequence[float]) -> tuple[float, float]:
     return float(v.mean()), float(v.std())
 
 
+def attempt_caps(records: Iterable[Mapping[str, Any]]) -> tuple[int, ...]:
+    r"""The ``K`` of AUCCESS the runs support: their attempt cap (the largest
+    ``max_attempts``, PHYRE's 100 by default), and 10 (the humans' figure) when below it."""
+    cap = max((int(r.get("max_attempts") or 100) for r in records), default=100)
+    return (cap, 10) if cap > 10 else (cap,)
+
+
 def fold_cells(records: Iterable[Mapping[str, Any]], protocol: PhyreProtocol,
                per_fold: Mapping[str, str] | None = None) -> tuple[list[str], list[list[str]]]:
-    r"""``(head, rows)`` of the per-fold table: each agent's AUCCESS per fold at 100 attempts,
-    how many folds it has runs in, and the mean and standard deviation across those folds at
-    100 and at 10 attempts (``per_fold`` as in :func:`fold_auccess`)."""
+    r"""``(head, rows)`` of the per-fold table: each agent's AUCCESS per fold at the runs'
+    attempt cap ``K`` (:func:`attempt_caps`, 100 for PHYRE's protocol), how many folds it has
+    runs in, and the mean and standard deviation across those folds at ``K`` and at 10
+    attempts (``per_fold`` as in :func:`fold_auccess`)."""
     records = list(records)
-    at = {k: fold_auccess(records, protocol, k, per_fold) for k in (100, 10)}
-    head = ["agent", *map(str, protocol.folds), "folds", "K=100: mean ± std", "K=10: mean ± std"]
+    caps = attempt_caps(records)
+    at = {k: fold_auccess(records, protocol, k, per_fold) for k in caps}
+    head = ["agent", *map(str, protocol.folds), "folds",
+            *(f"K={k}: mean ± std" for k in caps)]
     rows = []
-    for agent, scores in at[100].items():
-        m, sd = mean_std(list(scores.values()))
-        m10, sd10 = mean_std(list(at[10][agent].values()))
+    for agent, scores in at[caps[0]].items():
+        stats = [mean_std(list(at[k][agent].values())) for k in caps]
         rows.append([agent, *(f"{scores[k]:.1f}" if k in scores else "–" for k in protocol.folds),
-                     str(len(scores)), f"{m:.1f} ± {sd:.1f}", f"{m10:.1f} ± {sd10:.1f}"])
+                     str(len(scores)), *(f"{m:.1f} ± {sd:.1f}" for m, sd in stats)])
     return head, rows
 
 

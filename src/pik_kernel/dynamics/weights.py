@@ -25,8 +25,8 @@ import torch
 
 from pik_kernel.dynamics.network import DynamicsNetwork, NetworkConfig
 
-__all__ = ["REPRODUCE", "WeightsError", "load_network", "reproduce", "shipped_path",
-           "weights_name", "write_checksum"]
+__all__ = ["REPRODUCE", "WeightsError", "load_network", "reproduce", "shipped_names",
+           "shipped_path", "weights_for", "weights_name", "write_checksum"]
 
 REPRODUCE = "pik-bench train-dynamics --family {family} --ship"
 """The command that makes a family's shipped weights."""
@@ -42,6 +42,35 @@ def weights_name(family: str, split: str | None = None) -> str:
     if parts[-1] == "train":
         parts = parts[:-1]
     return "-".join([family, *parts])
+
+
+def shipped_names() -> list[str]:
+    r"""The names of every shipped weights file (``["phyre-cross-0", ..., "vt"]``)."""
+    data = Path(str(resources.files("pik_kernel") / "data"))
+    return sorted(p.name[len("dynamics-"):-len(".pt")] for p in data.glob("dynamics-*.pt"))
+
+
+def weights_for(puzzle: Any, fold: int | str | None = None) -> str:
+    r"""The shipped weights name for ``puzzle``: its family's network trained on the split
+    the family names for it (:meth:`~puzzles.families.base.Family.model_split`). On Virtual
+    Tools that is ``"vt"``; on PHYRE, the network of fold ``fold``, by default of the first
+    cross-template fold whose test set holds the task (``"phyre-cross-7"`` for
+    ``00007:008``).
+
+    A family that ships no network of its own (a user's) gets Virtual Tools' network, the
+    one trained on the most varied scenes.
+
+    Raises:
+        ValueError: a fold that does not hold the puzzle out, or one given to a family
+            without folds.
+    """
+    from puzzles.families import DEFAULT_FAMILY, get_family
+
+    family = getattr(puzzle, "family", None) or get_family(DEFAULT_FAMILY)
+    name = weights_name(family.model_family, family.model_split(puzzle.name, fold))
+    if not any(n.split("-")[0] == family.model_family for n in shipped_names()):
+        return "vt"
+    return name
 
 
 def reproduce(name: str) -> str:
@@ -114,7 +143,8 @@ def load_network(source: str | Path, dtype: torch.dtype = torch.float32
     shipped = not (isinstance(source, Path) or str(source).endswith(".pt"))
     path = shipped_path(str(source)) if shipped else Path(source)
     if not path.is_file():
-        hint = (f"; build them with `{reproduce(str(source))}`" if shipped else "")
+        hint = (f"; the shipped ones are {shipped_names()}; build these with "
+                f"`{reproduce(str(source))}`" if shipped else "")
         raise WeightsError(f"{path}: dynamics weights not found{hint}")
     _check(path, required=shipped)
     try:

@@ -25,7 +25,7 @@ from torch import Tensor, nn
 from pik_kernel.action_space import TensorActionSpace
 from pik_kernel.dynamics.network import UNIT, DynamicsNetwork
 from pik_kernel.dynamics.scene import SceneBank, ToolShape, puzzle_scene, tool_shape
-from pik_kernel.dynamics.weights import load_network
+from pik_kernel.dynamics.weights import load_network, weights_for, weights_name
 from pik_kernel.effects.protocol import freeze_module
 from pik_kernel.effects.simulator import (
     EffectParams,
@@ -120,7 +120,9 @@ class NetworkEffects(nn.Module):
         seed: unused (the prediction is deterministic); accepted for the registry's call.
         network: the frozen network (default: the shipped weights of ``weights``).
         weights: a shipped weights name (a family, ``"vt"``, or a family and fold,
-            ``"phyre-cross-0"``) or a ``weights.pt`` path.
+            ``"phyre-cross-0"``) or a ``weights.pt`` path; default, the puzzle's family's
+            network for it (:func:`~pik_kernel.dynamics.weights.weights_for`: on PHYRE, a
+            fold's network that never saw the task's template).
         chunk: rows per forward pass.
         step: seconds between the network's predicted steps (default: what its weights
             record, :attr:`step_seconds` set by :func:`~pik_kernel.dynamics.weights.
@@ -129,11 +131,11 @@ class NetworkEffects(nn.Module):
 
     def __init__(self, puzzle: Puzzle, space: TensorActionSpace | None = None,
                  params: EffectParams | None = None, seed: int = 0,
-                 network: DynamicsNetwork | None = None, weights: str = "vt",
+                 network: DynamicsNetwork | None = None, weights: str | None = None,
                  chunk: int = 1024, step: float | None = None) -> None:
         super().__init__()
         if network is None:
-            network, _ = load_network(weights)
+            network, _ = load_network(weights or weights_for(puzzle))
         self.network = freeze_module(network)
         self.puzzle = puzzle
         self.space, self.params, self.objects = model_inputs(puzzle, space, params)
@@ -144,8 +146,9 @@ class NetworkEffects(nn.Module):
         need = self.params.sim_time if self.params.sim_time is not None else puzzle.max_time
         steps = network.config.steps
         if need > steps * self.step + 1e-9:
-            raise ValueError(f"the effects need {need:g} s but the network predicts "
-                             f"{steps} steps of {self.step:g} s")
+            raise ValueError(f"the effects need {need:g} s of {puzzle.name!r} but the network "
+                             f"({weights or 'given'}) predicts {steps} steps of {self.step:g} s: "
+                             "weights made for another family?")
         self.chunk = int(chunk)
         scene = puzzle_scene(puzzle)
         self.bank = SceneBank([scene], dtype=next(network.parameters()).dtype)
@@ -277,12 +280,35 @@ class NetworkEffects(nn.Module):
         return out.to(dtype=X.dtype, device=X.device).reshape(shape)
 
     @classmethod
-    def pretrained(cls, family: str, puzzle: Puzzle, **kwargs: Any) -> NetworkEffects:
+    def pretrained(cls, family: str, puzzle: Puzzle, fold: int | str | None = None,
+                   **kwargs: Any) -> NetworkEffects:
         r"""The effect model of ``puzzle`` with ``family``'s shipped weights (checksum checked).
+
+        Args:
+            family: the family whose weights to use (``"vt"``, ``"phyre"``), or a shipped
+                weights name (``"phyre-cross-0"``) or ``weights.pt`` path.
+            puzzle: the puzzle.
+            fold: for a family with folds (PHYRE), the fold whose network to use: a
+                cross-template seed or ``"within:K"``; default, the first fold whose test
+                set holds the puzzle (``puzzles.families.phyre.tasks.folds_of`` names them).
+            **kwargs: as :class:`NetworkEffects`.
+
+        Raises:
+            ValueError: a fold that trained on the puzzle, or one given to a family without.
 
         Example:
             >>> from puzzles.families import get_family
             >>> basic = get_family("vt").load_puzzle("Basic")
             >>> effects = NetworkEffects.pretrained("vt", basic)
+            >>> task = get_family("phyre").load_puzzle("00007:008")
+            >>> effects = NetworkEffects.pretrained("phyre", task, fold=9)
         """
-        return cls(puzzle, weights=family, **kwargs)
+        from puzzles.families import FAMILIES, get_family
+
+        if family not in FAMILIES:  # a shipped weights name ("phyre-cross-0") or a path
+            if fold is not None:
+                raise ValueError(f"fold={fold!r} needs a family name, got weights {family!r}")
+            return cls(puzzle, weights=family, **kwargs)
+        split = get_family(family).model_split(puzzle.name, fold)
+        return cls(puzzle, weights=weights_name(get_family(family).model_family, split),
+                   **kwargs)

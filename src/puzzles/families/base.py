@@ -89,6 +89,29 @@ class Family(ABC):
         return Puzzle(spec, action_space=self.action_space, physics=spec.physics or self.physics,
                       family=self)
 
+    @property
+    def model_family(self) -> str:
+        r"""The family whose learned models (shipped weights) this family's puzzles use: its
+        own :attr:`name`, unless it is another simulator of the same puzzles."""
+        return self.name
+
+    def model_split(self, name: str, fold: int | str | None = None) -> str | None:
+        r"""The training split of the learned model to use on puzzle ``name``: one that never
+        held the puzzle. ``None``: the family's one default training set.
+
+        Args:
+            name: a puzzle of the family.
+            fold: which of the family's evaluation folds (for families that have them); ``None``
+                picks one by the family's documented rule.
+
+        Raises:
+            ValueError: ``fold`` given to a family without folds, or a fold that does not hold
+                ``name`` out (the message names the folds that do).
+        """
+        if fold is not None:
+            raise ValueError(f"family {self.name!r} has no folds, got fold={fold!r}")
+        return None
+
     def has_puzzle(self, name: str) -> bool:
         r"""Whether :meth:`load_puzzle` knows ``name``."""
         try:

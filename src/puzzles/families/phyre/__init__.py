@@ -57,6 +57,27 @@ class PhyreFamily(Family):
     def split_names(self, split: str) -> list[str]:
         return tasks.split_tasks(split)
 
+    def model_split(self, name: str, fold: int | str | None = None) -> str:
+        r"""The training split of a fold that holds task ``name`` out: fold ``fold`` (a
+        cross-template seed, or ``"within:K"``), by default the first cross-template fold
+        whose test set holds the task (:func:`~puzzles.families.phyre.tasks.folds_of`), so
+        its network never saw the task's template.
+
+        Raises:
+            ValueError: an unknown task, or a fold that trained on it (names those that did
+                not).
+        """
+        task = name.removeprefix(f"{self.name}:").removeprefix("phyre:")
+        setup, seed = _setup_seed(fold)
+        held_out = tasks.folds_of(task, setup)
+        if seed is None:
+            seed = held_out[0]
+        elif seed not in held_out:
+            raise ValueError(f"PHYRE task {task} is not a test task of {setup}-template fold "
+                             f"{seed}: its network trained on it; folds holding it out are "
+                             f"{held_out}")
+        return f"{setup}:{seed}:train"
+
     def puzzle_names(self, split: str | None = None) -> list[str]:
         r"""As :meth:`Family.puzzle_names`, but an unknown split's ``ValueError`` names the
         forms of the splits (:func:`~puzzles.families.phyre.tasks.split_tasks`), not all 61."""
@@ -71,6 +92,20 @@ class PhyreFamily(Family):
                 f"no PHYRE task named {name!r}; tasks are PHYRE's BALL task ids TTTTT:NNN, "
                 "templates 00000-00024 (e.g. 00007:008; `puzzles list --family phyre`)") from None
         return self.puzzle_from_spec(spec)
+
+
+def _setup_seed(fold: int | str | None) -> tuple[str, int | None]:
+    r"""``(setup, seed)`` of a fold given as a seed (cross-template), ``"within:K"``,
+    ``"cross:K"`` or ``None``."""
+    if fold is None or isinstance(fold, int):
+        setup, seed = "cross", fold
+    else:
+        setup, _, k = str(fold).partition(":")
+        seed = int(k) if k.isdigit() else -1
+    if setup not in tasks.SETUPS or (seed is not None and seed not in tasks.SEEDS):
+        raise ValueError(f"unknown PHYRE fold {fold!r}; folds are 0-9 (cross-template) or "
+                         "'cross:K' / 'within:K'")
+    return setup, seed
 
 
 FAMILY = PhyreFamily()

@@ -185,6 +185,11 @@ class RealPhyreFamily(PhyreFamily):
     short of that, so its attempts (and, for consistency, the imagined ones) are scored by the
     paper's score rather than the hold objective."""
 
+    @property
+    def model_family(self) -> str:
+        r"""``"phyre"``: the same tasks, so the same networks."""
+        return "phyre"
+
     def load_puzzle(self, name: str) -> Puzzle:
         return super().load_puzzle(name.removeprefix("phyre:"))
 

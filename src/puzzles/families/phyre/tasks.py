@@ -16,8 +16,8 @@ from pathlib import Path
 from puzzles.families.phyre.physics import BALL_TOUCHING_THRESHOLD, PHYRE_WORLD
 from puzzles.spec import PuzzleSpec, parse_spec
 
-__all__ = ["DATA", "FOLD_PARTS", "SETUPS", "first_tasks", "fold", "split_names", "split_tasks",
-           "task_ids", "task_spec", "templates"]
+__all__ = ["DATA", "FOLD_PARTS", "SETUPS", "first_tasks", "fold", "folds_of", "split_names",
+           "split_tasks", "task_ids", "task_spec", "templates"]
 
 DATA = Path(__file__).parent / "data"
 SETUPS = {"cross": "ball_cross_template", "within": "ball_within_template"}
@@ -127,3 +127,22 @@ def first_tasks(split: str, per_template: int) -> list[str]:
     for task in split_tasks(split):
         by_template.setdefault(task.partition(":")[0], []).append(task)
     return [t for tpl in sorted(by_template) for t in by_template[tpl][:per_template]]
+
+
+def folds_of(task_id: str, setup: str = "cross", part: str = "test") -> list[int]:
+    r"""The fold seeds whose ``part`` holds ``task_id`` (``"00007:008"``: a test task of the
+    cross-template folds ``[7, 9]``, so the networks of those folds never saw its template).
+
+    Raises:
+        ValueError: an unknown setup, part or task (names the forms).
+    """
+    if part not in FOLD_PARTS:
+        raise ValueError(f"unknown fold part {part!r}; parts are {list(FOLD_PARTS)}")
+    if task_id not in _task_set():
+        raise ValueError(f"no PHYRE task {task_id!r}; task ids are TTTTT:NNN (e.g. 00007:008)")
+    return [k for k in SEEDS if task_id in fold(setup, k)[part]]
+
+
+@lru_cache(maxsize=1)
+def _task_set() -> frozenset[str]:
+    return frozenset(task_ids())
