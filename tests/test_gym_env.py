@@ -43,7 +43,7 @@ def test_every_vt_level_and_variation_has_an_id():
 
 
 def test_names_become_valid_ids():
-    assert env_name("00000:001", "phyre.") == "phyre.00000_001"
+    assert env_name("00000:001", "phyre-") == "phyre-00000-001"
     assert env_name("a b/c") == "a_b_c"
 
 
@@ -119,7 +119,7 @@ def test_image_observation_and_render_show_the_placed_tool():
 @pytest.fixture
 def ramp_ids():
     register_family(RAMP, replace=True)
-    ids = register_family_envs("ramp", prefix="ramp.")
+    ids = register_family_envs("ramp")
     yield ids
     for id_ in ids:
         registry.pop(id_)
@@ -127,9 +127,10 @@ def ramp_ids():
 
 
 def test_another_family_registers_the_same_way(ramp_ids):
-    assert ramp_ids == ["puzzles/ramp.Ramp-v0", "puzzles/ramp.Ramp_low-v0",
-                        "puzzles/ramp.Ramp_high-v0"]
-    env = gymnasium.make("puzzles/ramp.Ramp-v0")
+    assert ramp_ids == ["puzzles/ramp-Ramp-v0", "puzzles/ramp-Ramp_low-v0",
+                        "puzzles/ramp-Ramp_high-v0"]
+    assert env_id("Ramp", family="ramp") == env_id("ramp:Ramp") == ramp_ids[0]
+    env = gymnasium.make("puzzles/ramp-Ramp-v0")
     assert env.action_space == gymnasium.spaces.Tuple(
         (gymnasium.spaces.Discrete(1), gymnasium.spaces.Box(0, 1, (1,), np.float32)))
     check_env(env.unwrapped)

@@ -8,23 +8,26 @@ r"""The puzzles as Gymnasium environments: one step is one attempt.
     obs, reward, terminated, truncated, info = env.step((0, (0.15, 0.67)))   # obj1 at (90, 402)
 
 **Ids.** Every puzzle of a family in :data:`ENV_FAMILIES` is registered as
-``puzzles/<prefix><name>-v0``. Virtual Tools has no prefix: its 20 levels are
-``puzzles/Basic-v0`` ... ``puzzles/Unsupport-v0`` and its 207 variations keep their names too
-(``puzzles/Basic_Basic_20240419-224009-v0``). A name is made a valid id by
-:func:`env_name`, which replaces every character other than ``A-Z a-z 0-9 _ . -`` by ``_``
-(``":"`` would make :func:`gymnasium.make` import a module); the Virtual Tools names need no
-change. :func:`env_id` gives the id of a puzzle, and a registered id's
-``gymnasium.spec(id).kwargs`` names its family and puzzle.
+``puzzles/<prefix><name>-v0``, the prefix being ``"<family>-"`` (:func:`env_prefix`), except
+that Virtual Tools has none: its 20 levels are ``puzzles/Basic-v0`` ... ``puzzles/Unsupport-v0``
+and its 207 variations keep their names too (``puzzles/Basic_Basic_20240419-224009-v0``).
+PHYRE's 2,500 tasks are ``puzzles/phyre-00000-000-v0`` ... ``puzzles/phyre-00024-099-v0``:
+the qualified name :func:`~puzzles.families.load_puzzle` takes (``"phyre:00007:008"``) with
+every ``":"`` made ``"-"``, since :func:`gymnasium.make` reads a ``":"`` as ``module:id`` and
+fails on a second one. :func:`env_name` makes a name a valid id (``":"`` to ``"-"``, any other
+character than ``A-Z a-z 0-9 _ . -`` to ``"_"``; no Virtual Tools name needs it),
+:func:`env_id` gives the id of a puzzle of any family (``env_id("phyre:00007:008")``), and a
+registered id's ``gymnasium.spec(id).kwargs`` names its family and puzzle.
 
-**Registration.** Importing this module registers all ids (again is harmless). Gymnasium
-< 1.0 also imports it by itself on ``import gymnasium`` through the ``gymnasium.envs`` entry
-point of the installed package; Gymnasium 1.x dropped entry-point plugins, so there
-``import puzzles.gym`` (or the ``"puzzles.gym:"`` prefix of an id) is needed. Another family
-registers the same way: add ``{name: prefix}`` to :data:`ENV_FAMILIES` (or call
-:func:`register_family_envs`). PHYRE's 2,500 tasks are not registered on import (it takes a few
-seconds): ``register_family_envs("phyre", "phyre_")`` makes ``puzzles/phyre_00007_008-v0``, or
-``PuzzleEnv("00007:008", family="phyre")`` is one task's env (its action ``(0, (x, y, r))``, the
-ball; 100 attempts; at the default ``image_scale`` its pictures are 64 x 64).
+**Registration.** Importing this module registers all ids (again is harmless; PHYRE's add
+about half a second, reading its task list). Gymnasium < 1.0 also imports it by itself on
+``import gymnasium`` through the ``gymnasium.envs`` entry point of the installed package;
+Gymnasium 1.x dropped entry-point plugins, so there ``import puzzles.gym`` (or the
+``"puzzles.gym:"`` prefix of an id) is needed. Another family registers with one call,
+:func:`register_family_envs` (its ids ``puzzles/<family>-<name>-v0``), or by an entry in
+:data:`ENV_FAMILIES` before the import. A PHYRE task's env takes the action ``(0, (x, y, r))``
+(the ball, in PHYRE's unit cube), allows 100 attempts, and at the default ``image_scale`` its
+pictures are 64 x 64; ``PuzzleEnv("00007:008", family="phyre")`` builds one directly.
 
 **Actions** follow the puzzle's :class:`~puzzles.actions.ActionSpace`: a
 ``Tuple(Discrete(k), Box(0, 1, (c,)))`` of the category index (Virtual Tools: the tool's
@@ -68,53 +71,83 @@ import numpy as np
 # Gymnasium < 1.0 imports this module from its own package import (the entry point), when
 # only the registration module and core are bound: import from those, not from the top.
 from gymnasium.core import Env
-from gymnasium.envs.registration import register, registry
+from gymnasium.envs.registration import EnvSpec, registry
 from gymnasium.spaces import Box, Discrete, Tuple
 
-from puzzles.families import Family, get_family
+from puzzles.families import Family, get_family, split_name
 from puzzles.puzzle import Puzzle
 from puzzles.render import draw_scene
 from puzzles.score import score
 
-__all__ = ["ENV_FAMILIES", "NAMESPACE", "PuzzleEnv", "env_id", "env_name", "register_envs",
-           "register_family_envs"]
+__all__ = ["ENV_FAMILIES", "NAMESPACE", "PuzzleEnv", "env_id", "env_name", "env_prefix",
+           "register_envs", "register_family_envs"]
 
 NAMESPACE = "puzzles"
 """The namespace of every id (and the name of the entry point)."""
 
-ENV_FAMILIES: dict[str, str] = {"vt": ""}
+ENV_FAMILIES: dict[str, str] = {"vt": "", "phyre": "phyre-"}
 """Families whose puzzles :func:`register_envs` registers, with the prefix of their names."""
 
 VERSION = 0
 
 _INVALID = re.compile(r"[^A-Za-z0-9_.-]")
+_REGISTERED_PREFIXES: dict[str, str] = {}  # family name -> the prefix it was registered with
 
 
 def env_name(puzzle_name: str, prefix: str = "") -> str:
-    r"""The id's name part for a puzzle: ``prefix + puzzle_name`` with every character other
-    than ``A-Z a-z 0-9 _ . -`` replaced by ``_``."""
-    return _INVALID.sub("_", prefix + puzzle_name)
+    r"""The id's name part for a puzzle: ``prefix + puzzle_name`` with every ``":"`` made
+    ``"-"`` and every other character than ``A-Z a-z 0-9 _ . -`` made ``"_"``
+    (``env_name("00007:008", "phyre-") == "phyre-00007-008"``)."""
+    return _INVALID.sub("_", (prefix + puzzle_name).replace(":", "-"))
 
 
-def env_id(puzzle_name: str, family: str = "vt") -> str:
-    r"""The registered id of a puzzle of ``family`` (one of :data:`ENV_FAMILIES`), e.g.
-    ``env_id("Basic") == "puzzles/Basic-v0"``."""
-    return f"{NAMESPACE}/{env_name(puzzle_name, ENV_FAMILIES[family])}-v{VERSION}"
+def env_prefix(family: str | Family) -> str:
+    r"""The prefix of a family's ids: the one it was registered with, else its entry in
+    :data:`ENV_FAMILIES`, else ``"<family name>-"``.
+
+    Raises:
+        ValueError: no such family (:func:`~puzzles.families.get_family`).
+    """
+    name = get_family(family).name
+    default = ENV_FAMILIES.get(name, f"{name}-")
+    return _REGISTERED_PREFIXES.get(name, default)
 
 
-def register_family_envs(family: str | Family, prefix: str = "") -> list[str]:
+def env_id(puzzle_name: str, family: str | Family | None = None) -> str:
+    r"""The id of a puzzle of any family: ``env_id("Basic") == "puzzles/Basic-v0"``,
+    ``env_id("phyre:00007:008") == env_id("00007:008", family="phyre")
+    == "puzzles/phyre-00007-008-v0"``.
+
+    Args:
+        puzzle_name: a name within ``family``, or (``family=None``) a qualified name
+            ``"FAMILY:NAME"`` or a bare Virtual Tools name, as
+            :func:`~puzzles.families.load_puzzle` takes.
+        family: the family (its name, ``"module:attribute"`` or object).
+
+    Raises:
+        ValueError: no such family.
+    """
+    if family is None:
+        family, puzzle_name = split_name(puzzle_name)
+    return f"{NAMESPACE}/{env_name(puzzle_name, env_prefix(family))}-v{VERSION}"
+
+
+def register_family_envs(family: str | Family, prefix: str | None = None) -> list[str]:
     r"""Register every puzzle of every split of ``family`` as ``puzzles/<prefix><name>-v0``;
     ids already registered are kept. Returns the ids, in the family's order.
 
     ``family`` is what :func:`~puzzles.families.get_family` takes: a registered name, a
     ``"module:attribute"`` (found again in any process) or a :class:`~puzzles.families.Family`
     (which :func:`gymnasium.make` then finds by its name, so it must be registered).
+    ``prefix`` defaults to :func:`env_prefix` (``"<family>-"``); the one used is what
+    :func:`env_id` gives for the family afterwards.
 
     Raises:
         ValueError: two puzzles of the family get the same id.
     """
     lookup = family if isinstance(family, str) else family.name
     family = get_family(family)
+    prefix = env_prefix(family) if prefix is None else prefix
     ids: dict[str, str] = {}
     for split in family.splits:
         for name in family.puzzle_names(split):
@@ -123,8 +156,12 @@ def register_family_envs(family: str | Family, prefix: str = "") -> list[str]:
                 raise ValueError(f"puzzles {ids[id_]!r} and {name!r} would both be {id_!r}")
     for id_, name in ids.items():
         if id_ not in registry:
-            register(id=id_, entry_point=f"{__name__}:PuzzleEnv",
-                     kwargs={"puzzle": name, "family": lookup})
+            # What gymnasium's register() does, without its scan of the whole registry for
+            # another version of each id (quadratic: 0.8 s for PHYRE's 2,500); every id here is
+            # -v0 and none is registered unversioned.
+            registry[id_] = EnvSpec(id=id_, entry_point=f"{__name__}:PuzzleEnv",
+                                    kwargs={"puzzle": name, "family": lookup})
+    _REGISTERED_PREFIXES[family.name] = prefix
     return list(ids)
 
 
