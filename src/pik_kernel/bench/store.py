@@ -5,7 +5,10 @@ A record is one run's :meth:`Episode.to_dict` plus the runner's fields (``label`
 ``platform``, ``format``).
 :class:`Appender` writes each record as one line, flushed and fsynced, holding the file's lock;
 :func:`read_results` skips unreadable lines (a truncated last line after a crash) with a
-:class:`ResultsFileWarning`, and reads ``.gz`` files (the archives in ``docs/results/``).
+:class:`ResultsFileWarning`, and reads ``.gz`` files (the archives in ``docs/results/``);
+``read_results(path, as_frame=True)`` (or :func:`results_frame` of records) gives a pandas
+``DataFrame``, one row per run (pandas is the ``frame`` extra: ``pip install
+'pik-kernel[frame]'``).
 
 An attempt's action is read with :func:`attempt_action`, which accepts both record formats:
 the generic ``"action": {...}`` and the older top-level ``tool``, ``x``, ``y``.
@@ -19,11 +22,16 @@ import os
 import warnings
 from collections.abc import Iterable, Mapping
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from pik_kernel.auccess import run_scores
 from pik_kernel.bench.errors import BenchmarkError, ResultsFileWarning
+from pik_kernel.bench.levels import DEFAULT_FAMILY, DEFAULT_MAX_ATTEMPTS
+
+if TYPE_CHECKING:
+    import pandas as pd
 
 RECORD_FORMAT = "pik-bench/2"
 LEGACY_ACTION_FIELDS = ("tool", "x", "y")
@@ -85,7 +93,8 @@ def _parse_lines(data: bytes, source: str) -> list[dict]:
     return records
 
 
-def read_results(paths: str | Path | Iterable[str | Path]) -> list[dict]:
+def read_results(paths: str | Path | Iterable[str | Path],
+                 as_frame: bool = False) -> list[dict] | pd.DataFrame:
     r"""Result records from one or more JSON Lines files.
 
     Unreadable lines (a truncated last line after a crash, say) are skipped with a
@@ -94,13 +103,19 @@ def read_results(paths: str | Path | Iterable[str | Path]) -> list[dict]:
 
     Args:
         paths: a file or several.
+        as_frame: return a pandas ``DataFrame``, one row per run (:func:`results_frame`),
+            instead of the records; needs pandas (``pip install 'pik-kernel[frame]'``).
 
     Returns:
-        The records in file order (duplicates are kept; :func:`summarise` drops them).
+        The records in file order (duplicates are kept; :func:`summarise` drops them), or
+        their frame.
 
     Raises:
         FileNotFoundError: a file does not exist.
+        ImportError: ``as_frame=True`` without pandas installed.
     """
+    if as_frame:
+        _pandas()  # before reading: a missing extra is said at once
     if isinstance(paths, (str, Path)):
         paths = [paths]
     out: list[dict] = []
@@ -108,7 +123,81 @@ def read_results(paths: str | Path | Iterable[str | Path]) -> list[dict]:
         p = Path(p)
         data = p.read_bytes()
         out += _parse_lines(gzip.decompress(data) if p.suffix == ".gz" else data, str(p))
-    return out
+    return results_frame(out) if as_frame else out
+
+
+FRAME_COLUMNS = ("label", "agent", "family", "puzzle", "seed", "solved", "attempts_to_solve",
+                 "attempts", "max_attempts", "auccess", "decision_time", "wall_time",
+                 "finished_at", "host", "puzzle_file")
+"""The columns of :func:`results_frame`, in order."""
+
+
+def _pandas():
+    try:
+        import pandas
+    except ImportError:
+        raise ImportError("results as a DataFrame need pandas: pip install 'pik-kernel[frame]'"
+                          ) from None
+    return pandas
+
+
+def _frame_row(record: Mapping[str, Any]) -> dict[str, Any]:
+    attempts = record.get("attempts") or []
+    max_attempts = int(record.get("max_attempts") or DEFAULT_MAX_ATTEMPTS)
+    solved_at = record.get("attempts_to_solve")
+    return {
+        "label": str(record.get("label") or record["agent"]),
+        "agent": record.get("agent"),
+        "family": record.get("family", DEFAULT_FAMILY),
+        "puzzle": str(record["puzzle"]),
+        "seed": int(record["seed"]),
+        "solved": bool(record.get("solved", solved_at is not None)),
+        "attempts_to_solve": solved_at,
+        "attempts": len(attempts),
+        "max_attempts": max_attempts,
+        "auccess": float(run_scores([solved_at], max_attempts)[0]),
+        "decision_time": float(sum(a.get("decision_time") or 0.0 for a in attempts)),
+        "wall_time": record.get("wall_time"),
+        "finished_at": record.get("finished_at"),
+        "host": record.get("host"),
+        "puzzle_file": record.get("puzzle_file"),
+    }
+
+
+def results_frame(records: Iterable[Mapping[str, Any]]) -> pd.DataFrame:
+    r"""Result records as a pandas ``DataFrame``, one row per run, in the records' order.
+
+    The columns (:data:`FRAME_COLUMNS`): ``label`` (the run's agent label, else its agent),
+    ``agent``, ``family`` (``"vt"`` when the record names none), ``puzzle``, ``seed``,
+    ``solved``, ``attempts_to_solve`` (nullable ``Int64``: ``<NA>`` when unsolved),
+    ``attempts`` (the real attempts made), ``max_attempts``, ``auccess`` (the run's share of
+    AUCCESS, :func:`pik_kernel.auccess.run_scores`: its mean over a level's runs is the
+    level's AUCCESS), ``decision_time`` (seconds, summed over the attempts), ``wall_time``
+    (seconds), ``finished_at`` (UTC timestamps), ``host`` and ``puzzle_file`` (a level read
+    from a file, else missing). Duplicates are kept
+    (``frame.drop_duplicates(["label", "puzzle", "seed"])`` drops them as :func:`summarise`
+    does); the full records stay available from :func:`read_results`.
+
+    Args:
+        records: result records (:func:`read_results`, or what ``run_benchmark`` returns).
+
+    Returns:
+        The frame (no rows but the columns for no records).
+
+    Raises:
+        ImportError: pandas is not installed (``pip install 'pik-kernel[frame]'``).
+        KeyError: a record lacks ``agent``, ``puzzle`` or ``seed``.
+
+    Example:
+        >>> frame = read_results("docs/results/vt-causal-pik.jsonl.gz", as_frame=True)
+        >>> frame.groupby("puzzle").auccess.mean()      # AUCCESS per level  # doctest: +SKIP
+    """
+    pd = _pandas()
+    frame = pd.DataFrame([_frame_row(r) for r in records], columns=list(FRAME_COLUMNS))
+    return frame.astype({"seed": "int64", "solved": "bool", "attempts_to_solve": "Int64",
+                         "attempts": "int64", "max_attempts": "int64", "auccess": "float64",
+                         "decision_time": "float64", "wall_time": "float64"}).assign(
+        finished_at=pd.to_datetime(frame["finished_at"], utc=True, format="ISO8601"))
 
 
 def repair_tail(path: Path, quiet: bool = False) -> None:
