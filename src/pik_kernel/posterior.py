@@ -71,6 +71,8 @@ __all__ = [
     "fit_observations",
     "grid_axes",
     "make_effects",
+    "model_posterior_maps",
+    "plot_model_posterior",
     "plot_posterior_maps",
     "posterior_maps",
     "score_actions",
@@ -304,27 +306,75 @@ def posterior_maps(puzzle: Puzzle, observations: Sequence[Observation], kernel: 
         effects = make_effects(puzzle, config, seed)
     model, space = fit_observations(puzzle, observations, kernel, config, seed, effects)
     threads = (config if config is not None else CausalPIKConfig()).gp.torch_threads
+    return _evaluate_maps(model, space, grid, chunk, fixed, threads, effects)
+
+
+def _evaluate_maps(model: Model, space: TensorActionSpace, grid: int | tuple[int, int],
+                   chunk: int, fixed: Sequence[float] | None, threads: int | None,
+                   effects: CachedEffects | None = None, output: int = 0
+                   ) -> dict[Any, PosteriorMap]:
+    """The posterior mean of ``model`` at the grid's legal cells of every category."""
     plane = _space(space)
     xs, ys = grid_axes(plane, grid)
     rest = _fixed_values(plane, fixed)
     gx, gy = np.meshgrid(xs, ys)  # ny x nx
     cells = [[x, y, *rest] for x, y in zip(gx.ravel().tolist(), gy.ravel().tolist())]
+    dtype = next((p.dtype for p in model.parameters()), space.dtype)
     out: dict[Any, PosteriorMap] = {}
     for k, category in enumerate(plane.categories):
         actions = [plane.join(k, v) for v in cells]
         legal = np.flatnonzero(plane.legal_mask(actions))
         mean = np.full(len(actions), np.nan)
         if len(legal):
-            X = space.encode([actions[i] for i in legal])
+            X = space.encode([actions[i] for i in legal]).to(dtype)
             if effects is not None:
                 effects.prefetch(X)
             with torch.no_grad(), warnings.catch_warnings(), _torch_threads(threads):
                 warnings.simplefilter("ignore", NumericalWarning)
-                parts = [model.posterior(X[i:i + chunk]).mean.squeeze(-1)
+                parts = [model.posterior(X[i:i + chunk]).mean[..., output]
                          for i in range(0, len(X), chunk)]
             mean[legal] = torch.cat(parts).double().numpy()
         out[category] = PosteriorMap(xs, ys, mean.reshape(gx.shape))
     return out
+
+
+def model_posterior_maps(model: Model, space: Puzzle | ActionSpace | TensorActionSpace,
+                         grid: int | tuple[int, int] = 40, chunk: int = 1024,
+                         fixed: Sequence[float] | None = None, output: int = 0,
+                         threads: int | None = None) -> dict[Any, PosteriorMap]:
+    r"""The posterior mean of any fitted BoTorch model over an action space, per category.
+
+    The model is evaluated as it is (``model.posterior(X).mean``, without gradients), at the
+    centres of the grid cells whose action is legal, with ``X`` the cells' actions encoded by
+    :class:`~pik_kernel.action_space.TensorActionSpace` (``n x d``: the unit-scaled continuous
+    values and the category's index; the encoding a model fitted to ``space.encode(actions)``
+    was fitted in), cast to the dtype of the model's parameters.
+
+    Args:
+        model: a fitted model (e.g. ``SingleTaskGP``, with the
+            :class:`~pik_kernel.kernels.PhysicsInformedKernel` or any other), in eval mode.
+        space: the puzzle, its action space, or the
+            :class:`~pik_kernel.action_space.TensorActionSpace` the model's inputs were encoded
+            with; it needs at least two continuous values.
+        grid: cells per side, or ``(nx, ny)``, over the first two continuous values
+            (:func:`grid_axes`).
+        chunk: cells per posterior evaluation.
+        fixed: values of the continuous values after the first two (default: the middle of
+            their bounds; PHYRE's ball radius, say).
+        output: the output of a multi-output model to map.
+        threads: torch threads during the evaluation (``None``: unchanged).
+
+    Returns:
+        ``{category: PosteriorMap(xs, ys, mean)}`` in the order of the space's categories;
+        ``mean`` is ``len(ys) x len(xs)`` with ``NaN`` on illegal cells.
+
+    Example:
+        >>> space = TensorActionSpace(puzzle)
+        >>> gp = SingleTaskGP(space.encode(actions), Y)      # doctest: +SKIP
+        >>> maps = model_posterior_maps(gp, space, grid=30)  # doctest: +SKIP
+    """
+    tensor_space = space if isinstance(space, TensorActionSpace) else TensorActionSpace(space)
+    return _evaluate_maps(model, tensor_space, grid, chunk, fixed, threads, output=output)
 
 
 def _fixed_values(space: ActionSpace, fixed: Sequence[float] | None) -> list[float]:
@@ -351,7 +401,8 @@ def plot_posterior_maps(puzzle: Puzzle, observations: Sequence[Observation], pat
                         effects: CachedEffects | None = None,
                         maps: dict[str, dict[Any, PosteriorMap]] | None = None,
                         cmap: str | Colormap = "viridis", alpha: float = 0.8,
-                        scene_alpha: float = 0.6, dpi: int = 130) -> Path:
+                        scene_alpha: float = 0.6, dpi: int = 130,
+                        title: str | None = None) -> Path:
     r"""Figure 5 of the paper: one row per kernel, one column per category (tool), a shared
     colour bar.
 
@@ -375,6 +426,7 @@ def plot_posterior_maps(puzzle: Puzzle, observations: Sequence[Observation], pat
         alpha: Opacity of the mean over the scene.
         scene_alpha: Opacity of the scene underneath.
         dpi: Resolution.
+        title: The figure's title (default: the puzzle and the observations).
 
     Returns:
         The path written.
@@ -433,9 +485,52 @@ def plot_posterior_maps(puzzle: Puzzle, observations: Sequence[Observation], pat
         fig.colorbar(image, ax=axes.ravel().tolist(), shrink=0.85, label="posterior mean score")
     used = ", ".join(f"{categories[cat]} at ({v[0]:.0f}, {v[1]:.0f}): {value:.2f}"
                      for cat, v, value in seen)
-    fig.suptitle(f"{puzzle.name}: GP posterior mean after {len(observations)} observations "
-                 f"({used})", fontsize=10)
+    if title is None:
+        title = (f"{puzzle.name}: GP posterior mean after {len(observations)} observations "
+                 f"({used})")
+    fig.suptitle(title, fontsize=10)
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=dpi)
     return path
+
+
+def plot_model_posterior(model: Model, space: Puzzle | ActionSpace | TensorActionSpace,
+                         path: str | Path, observations: Sequence[Observation] = (),
+                         grid: int | tuple[int, int] = 40, label: str = "posterior mean",
+                         fixed: Sequence[float] | None = None, output: int = 0,
+                         title: str | None = None, cmap: str | Colormap = "viridis",
+                         alpha: float = 0.8, scene_alpha: float = 0.6, dpi: int = 130) -> Path:
+    r"""The posterior-map figure of :func:`plot_posterior_maps` for your own fitted model.
+
+    One panel per category of the action space (per tool, for Virtual Tools) of the model's
+    posterior mean (:func:`model_posterior_maps`) over the scene, with a colour bar; the
+    ``observations`` given are marked as in :func:`plot_posterior_maps` (gold star: solved;
+    white dot: scored; red cross: zero). Nothing is fitted or simulated.
+
+    Args:
+        model: a fitted BoTorch model whose inputs are ``space``'s encoded actions.
+        space: the puzzle, its action space or its
+            :class:`~pik_kernel.action_space.TensorActionSpace` (the scene is its puzzle's).
+        path: PNG to write (its folder is created).
+        observations: ``(action, score)`` pairs to mark (e.g. the model's training data).
+        grid: cells per side, or ``(nx, ny)``.
+        label: the row's label.
+        fixed: see :func:`model_posterior_maps`.
+        output: see :func:`model_posterior_maps`.
+        title: the figure's title (default: the puzzle's name and the observations).
+        cmap: colour map of the mean.
+        alpha: opacity of the mean over the scene.
+        scene_alpha: opacity of the scene underneath.
+        dpi: resolution.
+
+    Returns:
+        The path written.
+    """
+    tensor_space = space if isinstance(space, TensorActionSpace) else TensorActionSpace(space)
+    maps = model_posterior_maps(model, tensor_space, grid, fixed=fixed, output=output)
+    if title is None and not observations:
+        title = f"{tensor_space.puzzle.name}: {label} of the model"
+    return plot_posterior_maps(tensor_space.puzzle, list(observations), path, kernels=(label,),
+                               maps={label: maps}, cmap=cmap, alpha=alpha,
+                               scene_alpha=scene_alpha, dpi=dpi, title=title)
