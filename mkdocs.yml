@@ -48,6 +48,7 @@ nav:
           - reference/pik_kernel/dynamics.md
           - reference/pik_kernel/agents.md
           - reference/pik_kernel/episode.md
+          - reference/pik_kernel/posterior.md
           - reference/pik_kernel/bench.md
   - Tables:
       - Fidelity: fidelity.md
