@@ -4,8 +4,21 @@ Names are imported on first use, so that tools which need only part of the packa
 benchmark runner's worker processes, the command line) do not pay for importing torch.
 """
 
+import warnings as _warnings
 from importlib import import_module
 from importlib import metadata as _metadata
+
+# Known noise of a dependency, silenced before anything here imports it (this module runs first
+# in every process that uses the package, joblib's and Ray's workers included): importing
+# gpytorch imports linear_operator, whose @torch.jit.script functions make recent torch warn
+# that torch.jit.script is deprecated (a DeprecationWarning, in later releases a FutureWarning,
+# which Python shows by default). Only that message, of those categories, raised in torch.jit,
+# is ignored.
+_TORCH_JIT_SCRIPT = r"`torch\.jit\.script` is (deprecated|not supported)"
+for _category in (DeprecationWarning, FutureWarning):
+    _warnings.filterwarnings("ignore", message=_TORCH_JIT_SCRIPT, category=_category,
+                             module=r"torch\.jit(\.|$)")
+del _category
 
 try:
     __version__ = _metadata.version("pik-kernel")  # the distribution that ships this package

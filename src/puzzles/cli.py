@@ -24,7 +24,11 @@ placement ``TOOL,X,Y``).
 Errors are one line on stderr. Exit codes: 0 done (for ``run``: simulated, solved or not), 1 an
 error (unknown puzzle, bad file or option, an output file that cannot be written), 2 a malformed
 command line (an ``--action`` that is not an action of the puzzle too), 3 (``run``) an illegal
-placement, not simulated.
+placement, not simulated (the line says why: outside the scene, overlapping an object, ...).
+
+Output files (``-o``, ``--gif``) are checked before anything is simulated or drawn
+(:mod:`puzzles.paths`): folders missing on the way are made; a folder given as the file, a path
+under a file, or a folder that cannot be written is one line of error.
 """
 
 from __future__ import annotations
@@ -40,12 +44,14 @@ from rich.console import Console
 from rich.table import Table
 
 from puzzles import __version__
-from puzzles.actions import ActionError, ActionSpace, ToolPlacementSpace
-from puzzles.families import Family, UnknownPuzzleError, get_family
+from puzzles.actions import ActionError, ActionSpace, Placement, ToolPlacementSpace
+from puzzles.families import FAMILIES, Family, UnknownPuzzleError, get_family
 from puzzles.levels import load_level
+from puzzles.paths import OutputPathError, check_output_file
 from puzzles.puzzle import Puzzle
 from puzzles.rollout import SOLVED
-from puzzles.spec import ANY, PuzzleFormatError, PuzzleSpec
+from puzzles.spec import ANY, MAX_COORDINATE, PuzzleFormatError, PuzzleSpec, within_bounds
+from puzzles.suggest import close_names, did_you_mean, suggestion
 
 EXIT_ERROR = 1
 EXIT_USAGE = 2  # as click exits on a malformed command line
@@ -110,7 +116,28 @@ def load_any_puzzle(name_or_path: str) -> Puzzle:
     try:
         return load_puzzle(name_or_path)
     except UnknownPuzzleError as err:
-        raise CliError(str(err)) from None
+        raise CliError(f"{err}{_puzzle_hint(name_or_path)}") from None
+
+
+def _puzzle_names(family: Family) -> list[str]:
+    r"""Every puzzle name of a family (its ``all`` split, else the union of its splits)."""
+    if "all" in family.splits:
+        return family.puzzle_names("all")
+    return list(dict.fromkeys(n for split in family.splits for n in family.puzzle_names(split)))
+
+
+def _puzzle_hint(name: str) -> str:
+    r"""Did-you-mean for an unknown puzzle name, among the puzzles of the family it names (a
+    bare name: Virtual Tools'), spelled as :func:`puzzles.load_puzzle` takes them."""
+    from puzzles.families import DEFAULT_FAMILY
+
+    prefix, sep, rest = name.partition(":")
+    family_name, bare = (prefix, rest) if sep and prefix in FAMILIES else (DEFAULT_FAMILY, name)
+    try:
+        family = get_family(family_name)
+    except ValueError:
+        return ""
+    return suggestion([_qualified(family, n) for n in close_names(bare, _puzzle_names(family))])
 
 
 def load_any(name_or_path: str) -> PuzzleSpec:
@@ -224,7 +251,8 @@ def list_cmd(
     try:
         family = get_family(family_name)
     except ValueError as err:
-        raise _fail(str(err)) from None
+        hint = "" if family_name in FAMILIES else did_you_mean(family_name, FAMILIES)
+        raise _fail(f"{err}{hint}") from None
     title, names = _list_names(family, set_name, split)
     if template is not None:
         template = _template_filter(family, template)
@@ -262,20 +290,18 @@ def _require_positive(option: str, value: float) -> None:
 
 
 def _require_writable(option: str, path: Path) -> None:
-    r"""Fail unless a file can be written at ``path``: checked before any work, so that a bad
-    path costs no simulation."""
-    if path.is_dir():
-        raise _fail(f"{option} {path}: is a folder, not a file")
-    if not path.parent.is_dir():
-        raise _fail(f"{option} {path}: no such folder {path.parent}")
-    existed = path.exists()
+    r"""Fail unless a file can be written at ``path`` (:func:`~puzzles.paths.check_output_file`):
+    checked before any work, so that a bad path costs no simulation."""
     try:
-        with open(path, "ab"):  # appending nothing: an existing file is left as it was
-            pass
-    except OSError as err:
-        raise _fail(f"{option} {path}: cannot write it ({err.strerror})") from None
-    if not existed:
-        path.unlink()  # so that a later failure leaves no empty file behind
+        check_output_file(path, option)
+    except OutputPathError as err:
+        raise _fail(str(err)) from None
+
+
+def _make_folder_of(path: Path) -> None:
+    r"""Make the folders missing on the way to an output file (checked by
+    :func:`_require_writable`), just before it is written."""
+    path.parent.mkdir(parents=True, exist_ok=True)
 
 
 def _require_image_path(option: str, path: Path, check: Callable[[Path], object]) -> None:
@@ -356,6 +382,58 @@ def _checked_action(p: Puzzle, tool: str | None, at: tuple[float, float] | None,
         raise _fail(str(err)) from None
 
 
+def _illegal_reason(p: Puzzle, action) -> str:
+    r"""Why :meth:`Puzzle.run` refused an action, in the terms of the placement rule: outside
+    the action space's valid actions (a PHYRE ball not inside the scene), its point outside the
+    scene, a disc's radius, or the objects the placed body would overlap."""
+    space, rule, world = p.action_space, p.physics.placement, p.spec.world
+    placed = space.placement(action)
+    x, y, radius = placed.x, placed.y, placed.radius
+    at = f"({x:.1f}, {y:.1f})"
+    scene = f"the scene is 0 < x < {world.width:g}, 0 < y < {world.height:g}"
+    if not space.admits(action):
+        if radius is not None and not (radius <= x <= world.width - radius
+                                       and radius <= y <= world.height - radius):
+            return f"the ball of radius {radius:.1f} at {at} is not inside the scene; {scene}"
+        return "outside the valid actions of its space"
+    if not within_bounds(x, y) or (rule.inside_world and not world.contains(x, y)):
+        return f"{at} is outside the scene; {scene}"
+    if radius is not None and not (math.isfinite(radius) and 0 < radius < MAX_COORDINATE):
+        return f"the radius {radius:g} is not a positive size"
+    hits = _overlapped(p, placed)
+    if hits:
+        return f"{'the ball' if radius is not None else 'the tool'} at {at} overlaps " \
+               f"{', '.join(hits)}"
+    return f"the placement rule refuses it at {at}"
+
+
+def _overlapped(p: Puzzle, placed: Placement) -> list[str]:
+    r"""The objects a placement overlaps in the puzzle's fresh world, stepped once as the
+    placement check steps it (sensors only if they block placements)."""
+    import pymunk as pm
+
+    from puzzles.geometry import translate
+
+    rule = p.physics.placement
+    sim = p.new_simulation()
+    sim.space.step(rule.check_step)
+    body = pm.Body(1, 1)
+    if placed.radius is not None:
+        body.position = (placed.x, placed.y)
+        probes = [pm.Circle(body, max(placed.radius - rule.disc_overlap, 1e-9))]
+    else:
+        probes = [pm.Poly(body, [tuple(v) for v in translate(part, placed.x, placed.y)])
+                  for part in placed.parts]
+    found: dict[str, None] = {}
+    for probe in probes:
+        probe.sensor = True
+        for hit in sim.space.shape_query(probe):
+            shape = hit.shape
+            if shape is not None and (rule.sensors_block or not shape.sensor):
+                found.setdefault(str(getattr(shape, "name", "an object")), None)
+    return list(found)
+
+
 def _file_name(name: str) -> str:
     r"""A puzzle name as a file name: ``phyre:00007:008`` is ``phyre_00007_008``."""
     return re.sub(r"[^A-Za-z0-9_.-]", "_", name)
@@ -393,6 +471,7 @@ def show(
     out = output or Path(f"{_file_name(p.name)}.png")
     _require_image_path("--output", out, image_format)
     placed = None if action is None else _parsed_action(p, action)
+    _make_folder_of(out)
     img = render_puzzle(p, out, scale=scale, action=placed)
     typer.echo(f"wrote {out} ({img.width} x {img.height})")
 
@@ -437,9 +516,7 @@ def run(
     chosen = _checked_action(p, tool, at, action)
     rollout = p.run(chosen, record=gif is not None)
     if not rollout.legal:
-        why = "" if p.action_space.admits(rollout.action) else \
-            " (outside the valid actions of its space)"
-        typer.echo(f"illegal placement: not simulated{why}")
+        typer.echo(f"illegal placement: not simulated ({_illegal_reason(p, rollout.action)})")
     elif rollout.status == SOLVED:
         typer.echo(f"solved at {rollout.time:.1f} s")
     else:
@@ -447,6 +524,7 @@ def run(
     if gif is not None:
         from puzzles.render import render_rollout
 
+        _make_folder_of(gif)
         render_rollout(p, rollout, gif, tools=tool_panel)
         typer.echo(f"wrote {gif}")
     if not rollout.legal:

@@ -19,12 +19,20 @@ Examples::
     pik-bench --version                  # also: python -m pik_kernel ...
 
 ``vt`` appends one JSON line per finished run to ``--out`` and, started again, skips the runs
-already there (an interrupted benchmark resumes). Then it prints the summary table.
+already there (an interrupted benchmark resumes; Ctrl-C says how many runs are saved, and the
+run started again says how many it found). Then it prints the summary table.
+
+Every output (``--out``, ``--plots``, ``--markdown``, training and cache folders) is checked
+before any work (:mod:`puzzles.paths`): folders missing on the way are made, and a path that is
+a folder where a file is wanted (or a file where a folder is), lies under a file, or cannot be
+written is one line of error. Warnings are one line each on stderr.
 """
 
 from __future__ import annotations
 
 import warnings
+from collections.abc import Iterator, Mapping
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Annotated
 
@@ -32,7 +40,7 @@ import typer
 from rich.console import Console
 
 from pik_kernel import __version__
-from pik_kernel.bench.errors import BenchmarkError
+from pik_kernel.bench.errors import BenchmarkError, BenchmarkInterrupted
 from pik_kernel.bench.executors import EXECUTORS
 from pik_kernel.bench.levels import family_max_attempts
 from pik_kernel.bench.registry import AGENTS, agent_factory
@@ -40,14 +48,21 @@ from pik_kernel.bench.runner import run_benchmark
 from pik_kernel.bench.store import read_results
 from pik_kernel.bench.summary import summarise
 from puzzles.cli import add_version_option
+from puzzles.paths import OutputPathError, check_output_file, check_output_folder
 
-app = typer.Typer(add_completion=False, no_args_is_help=True,
+# Plain (click) help: rich's option tables give the help text a third of 80 columns and cut
+# long words (agent names, default paths) with an ellipsis.
+app = typer.Typer(add_completion=False, no_args_is_help=True, rich_markup_mode=None,
                   help="Run the Virtual Tools benchmark (AUCCESS) and summarise results.")
 _out = Console(highlight=False)
 if not _out.is_terminal:  # piped or logged: the summary table needs ~110 columns
     _out = Console(highlight=False, width=max(_out.width, 140))
 _err = Console(stderr=True, highlight=False, soft_wrap=True)
 add_version_option(app, "pik-bench", __version__)
+
+
+AGENT_HELP = "Agent name, e.g. causal-pik (all: pik-bench agents)."
+"""The ``--agent`` help: the full list of names (``pik-bench agents``) does not fit 80 columns."""
 
 
 def _fail(message: str) -> typer.Exit:
@@ -57,6 +72,42 @@ def _fail(message: str) -> typer.Exit:
 
 def _show_warning(message, category, filename, lineno, file=None, line=None) -> None:  # noqa: ANN001
     _err.print(f"Warning: {message}", markup=False)
+
+
+@contextmanager
+def _one_line_warnings() -> Iterator[None]:
+    r"""Show the warnings raised inside as ``Warning: ...`` lines on stderr (no file, line or
+    source code), and restore the warning machinery afterwards."""
+    with warnings.catch_warnings():
+        warnings.showwarning = _show_warning
+        yield
+
+
+def _note(message: str) -> None:
+    r"""A line for the person running the command (resuming, ...), on stderr."""
+    _err.print(message, markup=False)
+
+
+def _interrupted(saved: int, path: Path) -> typer.Exit:
+    runs = "run" if saved == 1 else "runs"
+    _err.print(f"interrupted: {saved} {runs} saved in {path}; rerun the same command to resume",
+               markup=False)
+    return typer.Exit(code=130)  # the shell's code for a process stopped by Ctrl-C
+
+
+def _check_outputs(files: Mapping[str, Path | None] | None = None,
+                   folders: Mapping[str, Path | None] | None = None) -> None:
+    r"""Fail in one line, before any work, unless every output given (by its option's name:
+    ``{"--out": path}``; ``None`` paths are skipped) can be written (:mod:`puzzles.paths`)."""
+    try:
+        for option, path in (files or {}).items():
+            if path is not None:
+                check_output_file(path, option)
+        for option, path in (folders or {}).items():
+            if path is not None:
+                check_output_folder(path, option)
+    except OutputPathError as err:
+        raise _fail(str(err)) from None
 
 
 def _load(files: list[Path]) -> list[dict]:
@@ -89,7 +140,7 @@ def _report(records: list[dict], max_attempts: int, per_level: bool, plots: Path
 @app.command("run")
 @app.command("vt")
 def run(
-    agent: Annotated[str, typer.Option("--agent", "-a", help=f"One of: {', '.join(AGENTS)}.")],
+    agent: Annotated[str, typer.Option("--agent", "-a", metavar="NAME", help=AGENT_HELP)],
     runs: Annotated[int, typer.Option(help="Runs per level.", min=1)] = 10,
     levels: Annotated[str | None, typer.Option(
         help="Comma-separated level names, level files (.json, the project's or the "
@@ -119,18 +170,20 @@ def run(
 
     ``pik-bench vt`` and ``pik-bench run`` are the same command."""
     name = label or agent
+    stem = family.rpartition(":")[2].lower() if ":" in family else family
+    out = out or Path("results") / f"{stem}-{name}.jsonl"
+    _check_outputs(files={"--out": out}, folders={"--plots": plots})
     try:
         max_attempts = max_attempts or family_max_attempts(family)
-        stem = family.rpartition(":")[2].lower() if ":" in family else family
-        out = out or Path("results") / f"{stem}-{name}.jsonl"
-        with warnings.catch_warnings():
-            warnings.showwarning = _show_warning
+        with _one_line_warnings():
             records = run_benchmark(agent, levels, runs, out, max_attempts=max_attempts,
                                     n_jobs=jobs, executor=executor, seed0=seed,
                                     progress=progress, agent_config=config, label=label,
-                                    ray_address=ray_address, family=family)
+                                    ray_address=ray_address, family=family, notify=_note)
             _out.print(f"{len(records)} runs in {out}")
             _report(records, max_attempts, per_level, plots, None, family)
+    except BenchmarkInterrupted as stop:
+        raise _interrupted(stop.saved, out) from None
     except BenchmarkError as err:
         raise _fail(str(err)) from None
 
@@ -177,7 +230,7 @@ def _check_real_phyre() -> None:
 
 @app.command("phyre")
 def phyre(
-    agent: Annotated[str, typer.Option("--agent", "-a", help=f"One of: {', '.join(AGENTS)}.")],
+    agent: Annotated[str, typer.Option("--agent", "-a", metavar="NAME", help=AGENT_HELP)],
     folds: Annotated[str, typer.Option(
         "--folds", "--fold", help="Fold seeds: K, A-B or a list (PHYRE's 0-9).")] = "0-9",
     setup: Annotated[str, typer.Option(help="cross (cross-template) or within.")] = "cross",
@@ -226,11 +279,12 @@ def phyre(
     if backend not in families:
         raise _fail(f"--backend must be ours or real, got {backend!r}")
     family = families[backend]
+    out = out or Path("results") / f"{family}-{setup}-{name}.jsonl"
+    _check_outputs(files={"--out": out})
     try:
         protocol = PhyreProtocol(setup, _folds(folds), tasks_per_template or None)
         if backend == "real":
             _check_real_phyre()
-        out = out or Path("results") / f"{family}-{setup}-{name}.jsonl"
         overrides = phyre_agent_config(agent, parse_config(config), preset)
         per_fold = None
         plan = [(protocol.all_tasks(), overrides, label)]
@@ -238,15 +292,20 @@ def phyre(
             plan = fold_network_runs(protocol, overrides, name)
             per_fold = {name: NETWORK_LABEL.format(label=name, fold="{fold}")}
         records = []
-        with warnings.catch_warnings():
-            warnings.showwarning = _show_warning
+        with _one_line_warnings():
             for tasks_, overrides_, label_ in plan:
+                # one run_benchmark per fold network: say whose runs a message counts
+                notify = _note if len(plan) == 1 else \
+                    (lambda m, who=label_ or name: _note(f"{who}: {m}"))
                 records += run_benchmark(agent, tasks_, runs, out, max_attempts=max_attempts,
                                          n_jobs=jobs, executor=executor, seed0=seed,
                                          progress=progress, agent_config=overrides_,
-                                         label=label_, ray_address=ray_address, family=family)
+                                         label=label_, ray_address=ray_address, family=family,
+                                         notify=notify)
         _out.print(f"{len(records)} runs in {out}")
         _phyre_table(records, protocol, per_fold)
+    except BenchmarkInterrupted as stop:
+        raise _interrupted(len(records) + stop.saved, out) from None
     except (BenchmarkError, ValueError) as err:
         raise _fail(str(err)) from None
 
@@ -269,16 +328,17 @@ def phyre_summary(
     from pik_kernel.bench.phyre import PhyreProtocol, fold_markdown
 
     try:
-        protocol = PhyreProtocol(setup, _folds(folds), tasks_per_template or None)
-        records = _load(files)
-        rows = dict(p.split("=", 1) for p in per_fold or [] if "=" in p)
-        if len(rows) != len(per_fold or []) or any("{fold}" not in v for v in rows.values()):
-            raise BenchmarkError(f"--per-fold must be ROW=PATTERN with {{fold}} in PATTERN, "
-                                 f"got {per_fold}")
-        if markdown:
-            _out.print(fold_markdown(records, protocol, rows), markup=False, soft_wrap=True)
-        else:
-            _phyre_table(records, protocol, rows)
+        with _one_line_warnings():
+            protocol = PhyreProtocol(setup, _folds(folds), tasks_per_template or None)
+            records = _load(files)
+            rows = dict(p.split("=", 1) for p in per_fold or [] if "=" in p)
+            if len(rows) != len(per_fold or []) or any("{fold}" not in v for v in rows.values()):
+                raise BenchmarkError(f"--per-fold must be ROW=PATTERN with {{fold}} in PATTERN, "
+                                     f"got {per_fold}")
+            if markdown:
+                _out.print(fold_markdown(records, protocol, rows), markup=False, soft_wrap=True)
+            else:
+                _phyre_table(records, protocol, rows)
     except (BenchmarkError, ValueError) as err:
         raise _fail(str(err)) from None
 
@@ -336,13 +396,15 @@ def train_dynamics(
     name = weights_name(family, split)
     out = out or default_cache(family) / (f"train-seed{seed}" if name == family
                                           else f"train-{name}-seed{seed}")
+    _check_outputs(folders={"--out": out, "--cache": cache or default_cache(family)})
     try:
-        summary = train_family(family, out, cache, data,
-                               config=replace(TrainConfig(), epochs=epochs,
-                                              batch_size=batch_size, seed=seed,
-                                              threads=threads),
-                               puzzles=puzzles, n_jobs=jobs, ship=ship, progress=progress,
-                               split=split, tasks_per_template=tasks_per_template)
+        with _one_line_warnings():
+            summary = train_family(family, out, cache, data,
+                                   config=replace(TrainConfig(), epochs=epochs,
+                                                  batch_size=batch_size, seed=seed,
+                                                  threads=threads),
+                                   puzzles=puzzles, n_jobs=jobs, ship=ship, progress=progress,
+                                   split=split, tasks_per_template=tasks_per_template)
     except (ValueError, FileNotFoundError, KeyError) as err:
         raise _fail(str(err)) from None
     got = summary.get("data_obtained")
@@ -375,8 +437,8 @@ def summary(
         help="The runs' benchmark family (its level order and published figures).")] = "vt",
 ) -> None:
     r"""Print the combined summary of several results files (and write the plots)."""
-    with warnings.catch_warnings():
-        warnings.showwarning = _show_warning
+    _check_outputs(files={"--markdown": markdown}, folders={"--plots": plots})
+    with _one_line_warnings():
         results = _load(files)
         results = [r for r in results if int(r["seed"]) >= first_seed
                    and (runs is None or int(r["seed"]) < runs)]
@@ -390,13 +452,15 @@ def summary(
 @app.command("agents")
 def agents() -> None:
     r"""List the agent names and whether each can be built here."""
+    width = max(map(len, AGENTS))
     for name in AGENTS:
         try:
-            f = agent_factory(name)
+            with _one_line_warnings():
+                f = agent_factory(name)
             status = f"{getattr(f, '__module__', '?')}.{getattr(f, '__qualname__', f)}"
         except BenchmarkError as err:
             status = f"not available ({err.__cause__!r})" if err.__cause__ else str(err)
-        _out.print(f"{name:12s} {status}", markup=False)
+        _out.print(f"{name:{width}s}  {status}", markup=False)
     _out.print(f"executors: {', '.join(EXECUTORS)}")
 
 

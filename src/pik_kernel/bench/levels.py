@@ -23,11 +23,13 @@ Example::
 from __future__ import annotations
 
 import importlib
+import os
 from collections.abc import Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING
 
 from pik_kernel.bench.errors import BenchmarkError
+from puzzles.suggest import did_you_mean
 
 if TYPE_CHECKING:
     from puzzles.families import Family
@@ -47,12 +49,15 @@ def get_family(family: str | Family = DEFAULT_FAMILY) -> Family:
     Raises:
         BenchmarkError: unknown family, or one that cannot be imported.
     """
+    from puzzles.families import FAMILIES
     from puzzles.families import get_family as registered
 
     try:
         return registered(family)
     except ValueError as err:
-        raise BenchmarkError(str(err)) from None
+        hint = did_you_mean(family, FAMILIES) if isinstance(family, str) and \
+            family not in FAMILIES and ":" not in family else ""
+        raise BenchmarkError(f"{err}{hint}") from None
 
 
 def family_max_attempts(family: str | Family = DEFAULT_FAMILY) -> int:
@@ -162,14 +167,50 @@ def level_sources(levels: str | Sequence[str] | None,
             _add_level(out, *_file_level(lvl))
         elif fam.has_puzzle(lvl):
             _add_level(out, lvl, lvl)
+        elif _names_a_folder(lvl):
+            raise BenchmarkError(f"no such folder: {lvl}")
         else:
             raise BenchmarkError(
-                f"unknown level {lvl!r} of family {fam.name!r}; its test levels are: "
-                f"{', '.join(fam.puzzle_names())} (splits: {', '.join(fam.splits)}); or give "
-                "a level file or a folder of them")
+                f"unknown level {lvl!r}{did_you_mean(lvl, _level_names(fam))} of family "
+                f"{fam.name!r}; {_known_levels(fam)}; or give a level file or a folder of them")
     if not out:
         raise BenchmarkError("no levels given")
     return out
+
+
+LISTED_LEVELS = 30
+"""The most test levels an unknown-level error lists (PHYRE has hundreds per split)."""
+
+
+def _known_levels(fam: Family) -> str:
+    r"""What an unknown-level error says the family has: its test levels and splits, or, for
+    a family with more than :data:`LISTED_LEVELS`, their numbers and the command listing them."""
+    test, splits = fam.puzzle_names(), list(fam.splits)
+    if len(test) > LISTED_LEVELS or len(splits) > LISTED_LEVELS:
+        return (f"it has {len(test)} test levels and {len(splits)} splits (see puzzles list "
+                f"--family {fam.name})")
+    return f"its test levels are: {', '.join(test)} (splits: {', '.join(splits)})"
+
+
+def _names_a_folder(level: str) -> bool:
+    r"""Whether a level that is neither a puzzle, a split, a level file nor a folder was meant
+    as a folder: it has a path separator, which no puzzle name has (a ``.json`` name is taken
+    for a level file before this is asked)."""
+    return any(sep and sep in level for sep in (os.sep, os.altsep))
+
+
+def _level_names(family: str | Family = DEFAULT_FAMILY) -> list[str]:
+    r"""Every puzzle name of a family, of any split (its ``"all"`` split if it has one), and
+    its split names: what a level name may be.
+
+    Raises:
+        BenchmarkError: unknown family.
+    """
+    fam = get_family(family)
+    splits = list(fam.splits)
+    names = fam.puzzle_names("all") if "all" in fam.splits else \
+        [n for split in splits for n in fam.puzzle_names(split)]
+    return list(dict.fromkeys([*names, *splits, *TEST_SPLIT]))
 
 
 def _file_level(path: str) -> tuple[str, str]:

@@ -18,6 +18,7 @@ from typing import Any
 
 from pik_kernel.bench.errors import BenchmarkError
 from pik_kernel.configs import field_path
+from puzzles.suggest import close_names, did_you_mean, suggestion
 
 AGENTS: dict[str, str | Callable[..., Any]] = {
     "random": "pik_kernel.agents.random_agent:RandomAgent",
@@ -47,7 +48,8 @@ def agent_factory(name: str) -> Callable[..., Any]:
         BenchmarkError: unknown name, or the agent's code is not importable (yet).
     """
     if name not in AGENTS:
-        raise BenchmarkError(f"unknown agent {name!r}; agents are: {', '.join(AGENTS)}")
+        raise BenchmarkError(f"unknown agent {name!r}{did_you_mean(name, AGENTS)}; agents are: "
+                             f"{', '.join(AGENTS)}")
     spec = AGENTS[name]
     if callable(spec):
         return spec
@@ -117,13 +119,27 @@ def _nest_flat(base: Any, value: dict, where: str) -> dict:
     return out
 
 
+def _field_hint(base: Any, name: str) -> str:
+    r"""Did-you-mean for an unknown field of the config ``base``: its own fields, and the
+    fields of its sections by their dotted names (``num_topp``: ``deliberation.num_top``)."""
+    fields = [f.name for f in dataclasses.fields(base)]
+    dotted = {f: f for f in fields}
+    for section in fields:
+        value = getattr(base, section)
+        if dataclasses.is_dataclass(value) and not isinstance(value, type):
+            for f in dataclasses.fields(value):
+                dotted.setdefault(f.name, f"{section}.{f.name}")
+    return suggestion([dotted[f] for f in close_names(name, dotted)])
+
+
 def _merge(base: Any, value: Any, where: str) -> Any:
     if dataclasses.is_dataclass(base) and not isinstance(base, type) and isinstance(value, dict):
         value = _nest_flat(base, value, where)
         names = {f.name for f in dataclasses.fields(base)}
         unknown = sorted(set(value) - names)
         if unknown:
-            raise BenchmarkError(f"unknown config field(s) {', '.join(unknown)} of {where} "
+            given = ", ".join(f"{u}{_field_hint(base, u)}" for u in unknown)
+            raise BenchmarkError(f"unknown config field(s) {given} of {where} "
                                  f"({type(base).__name__}); fields are: {', '.join(sorted(names))}")
         return dataclasses.replace(base, **{k: _merge(getattr(base, k), v, f"{where}.{k}")
                                             for k, v in value.items()})
@@ -168,7 +184,8 @@ def build_agent(factory: Callable[..., Any], overrides: Mapping[str, Any] | None
                 return factory(config=_merge(base, overrides, where))
         if not takes_kwargs and not set(overrides) <= set(params):
             unknown = sorted(set(overrides) - set(params))
-            raise BenchmarkError(f"{where} has no parameter(s) {', '.join(unknown)}; "
+            given = ", ".join(f"{u}{did_you_mean(u, params)}" for u in unknown)
+            raise BenchmarkError(f"{where} has no parameter(s) {given}; "
                                  f"parameters are: {', '.join(params) or 'none'}")
         return factory(**overrides)
     except BenchmarkError:

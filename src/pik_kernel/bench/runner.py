@@ -25,7 +25,7 @@ from datetime import datetime, timezone
 from pathlib import Path
 from typing import Any
 
-from pik_kernel.bench.errors import BenchmarkError
+from pik_kernel.bench.errors import BenchmarkError, BenchmarkInterrupted
 from pik_kernel.bench.executors import check_executor, executor_results, import_ray
 from pik_kernel.bench.levels import (
     DEFAULT_FAMILY,
@@ -41,6 +41,7 @@ from pik_kernel.bench.store import (
     read_results,
     record_key,
 )
+from puzzles.paths import OutputPathError, check_output_file
 
 
 @dataclass(frozen=True)
@@ -200,7 +201,8 @@ def run_benchmark(agent_factory_name: str, levels: str | Sequence[str] | None = 
                   max_attempts: int | None = None, n_jobs: int = -1,
                   executor: str = "joblib", seed0: int = 0, progress: bool = True, *,
                   agent_config: str | Mapping[str, Any] | None = None, label: str | None = None,
-                  ray_address: str | None = None, family: str = DEFAULT_FAMILY) -> list[dict]:
+                  ray_address: str | None = None, family: str = DEFAULT_FAMILY,
+                  notify: Callable[[str], None] | None = None) -> list[dict]:
     r"""Run an agent on levels x runs, appending each run to ``out_path`` as it ends; resumable.
 
     Run ``r`` of every level uses seed ``seed0 + r``. Runs already in ``out_path`` (same
@@ -230,15 +232,20 @@ def run_benchmark(agent_factory_name: str, levels: str | Sequence[str] | None = 
         ray_address: address for ``ray.init``.
         family: the benchmark family: a registry name (``"vt"``) or ``"module:attribute"``
             naming a :class:`~puzzles.families.Family` (imported by every worker).
+        notify: called with a line for the person running the benchmark when it resumes
+            (``"resuming: K of N runs already in FILE"``) or finds every run done.
 
     Returns:
         The records of every requested run (those found in the file and the new ones).
 
     Raises:
+        BenchmarkInterrupted: Ctrl-C (a :class:`KeyboardInterrupt` saying how many runs the
+            file holds); running again resumes.
         BenchmarkError: unknown agent, level or executor; ``n_jobs == 0``; a bad level file;
-            bad config; Ray missing; the file holds
-            runs of this label with another config; or some runs failed (the others are saved,
-            and running again retries the failed ones).
+            bad config; an ``out_path`` that cannot be written (checked before any run,
+            :func:`puzzles.paths.check_output_file`); Ray missing; the file holds runs of this
+            label with another config; or some runs failed (the others are saved, and running
+            again retries the failed ones).
     """
     check_executor(executor, n_jobs)
     if max_attempts is None:
@@ -255,15 +262,20 @@ def run_benchmark(agent_factory_name: str, levels: str | Sequence[str] | None = 
     level_names = list(sources)
     label = label or agent_factory_name
     out_path = Path(out_path)
+    try:
+        check_output_file(out_path, "results file")
+    except OutputPathError as err:
+        raise BenchmarkError(str(err)) from None
 
     appender = Appender(out_path)  # locked until the end
     new: list[dict] = []
     errors: list[dict] = []
+    have: dict[tuple[str, str, int], dict] = {}
+    wanted: set[tuple[str, str, int]] = set()
     try:
         existing = read_results(out_path)  # warns of a truncated last line
         _check_consistent(existing, label, config, max_attempts, out_path, settings)
         wanted = {(label, lvl, seed0 + r) for lvl in level_names for r in range(runs)}
-        have: dict[tuple[str, str, int], dict] = {}
         for rec in existing:
             k = record_key(rec)
             if k in wanted:
@@ -272,6 +284,9 @@ def run_benchmark(agent_factory_name: str, levels: str | Sequence[str] | None = 
                          max_attempts, None if sources[lvl] == lvl else sources[lvl], family)
                  for r in range(runs) for lvl in level_names
                  if (label, lvl, seed0 + r) not in have]
+        if have and notify is not None:
+            notify(f"resuming: {len(have)} of {len(wanted)} runs already in {out_path}" if tasks
+                   else f"all {len(wanted)} runs already in {out_path}: nothing to run")
         if tasks:
             appender.repair()
             results = executor_results(executor, run_one, tasks, n_jobs, ray_address,
@@ -291,6 +306,8 @@ def run_benchmark(agent_factory_name: str, levels: str | Sequence[str] | None = 
                 bar.close()
                 if hasattr(results, "close"):
                     results.close()
+    except KeyboardInterrupt:
+        raise BenchmarkInterrupted(out_path, len(have) + len(new), len(wanted)) from None
     finally:
         appender.close()
     if errors:
