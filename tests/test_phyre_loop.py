@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from pymunk._chipmunk import ffi
 from test_rollout_loop import _both_loops  # the C loop (its calls counted), then Python's
 
 import puzzles.rollout as rollout_module
@@ -17,6 +18,7 @@ from puzzles.families.phyre import FAMILY
 from puzzles.families.vt.library import load_puzzle as load_vt
 from puzzles.goals import PolledTouching
 from puzzles.rollout import Rollout, prefer_compiled_loop, simulate
+from puzzles.spec import ANY
 
 compiled = pytest.mark.skipif(rollout_module._compiled is None,
                               reason="puzzles._body_states was not built")
@@ -151,3 +153,71 @@ def test_a_phyre_world_that_falls_asleep_stops_its_physics_in_c(template):
     stepped = simulate(puzzle.new_simulation(), puzzle.max_time, None, record=True,
                        stop_when_asleep=False)
     assert _identical(stopped, stepped)
+
+
+
+def _handler_callbacks(sim) -> list[tuple[int, int]]:
+    """The Chipmunk begin and separate function addresses of the touch goal's handlers."""
+    handlers = [sim.space.add_collision_handler(*pair)._handler for pair in sim._touch[2]]
+    return [(int(ffi.cast("uintptr_t", h.beginFunc)), int(ffi.cast("uintptr_t", h.separateFunc)))
+            for h in handlers]
+
+
+@compiled
+def test_the_touch_callbacks_run_in_c_during_the_loop_and_are_put_back_after_it():
+    r"""The C loop counts the goal's contacts with C callbacks and hands the count back; after
+    it, the world's Python callbacks count on, as they do after the Python loop."""
+    puzzle = _puzzle("00011")  # its goal objects touch from about 6.6 s to 8.2 s
+    installed = []
+    touch_in_c = rollout_module._touch_in_c
+
+    def spy(sim, s):
+        goal = touch_in_c(sim, s)
+        installed.append(goal is not None)
+        return goal
+
+    fast = puzzle.new_simulation()
+    before = _handler_callbacks(fast)
+    rollout_module._touch_in_c = spy
+    try:
+        simulate(fast, 7.0, None, record=False)
+    finally:
+        rollout_module._touch_in_c = touch_in_c
+    assert installed == [True]
+    assert _handler_callbacks(fast) == before  # pymunk's, which call the world's callbacks
+    slow = puzzle.new_simulation()
+    with prefer_compiled_loop(False):
+        simulate(slow, 7.0, None, record=False)
+    counts = []
+    for _ in range(120):
+        counts.append((fast.tracker.contacts, slow.tracker.contacts))
+        fast.step()
+        slow.step()
+    assert all(a == b for a, b in counts)
+    assert counts[0][0] > 0 and counts[-1][0] == 0  # counted in C, then ended in Python
+
+
+@compiled
+@pytest.mark.parametrize("template", ["00002", "00011", "00018"])
+def test_a_touch_goal_on_any_object_is_the_same_in_either_loop(template):
+    r"""PHYRE's goals name two objects; a goal of one object touching any other ("*") takes the
+    C callbacks' other match, and the rollouts stay those of the Python callbacks."""
+    puzzle = _puzzle(template)
+    goal = puzzle.spec.goal.model_copy(update={"objects": (puzzle.spec.goal.objects[0], ANY)})
+    spec = puzzle.spec.model_copy(update={"goal": goal})
+    rng = np.random.default_rng(int(template))
+    for action in [None, *(puzzle.action_space.sample_legal(rng) for _ in range(4))]:
+        fast, slow, calls = _both_loops(lambda a=action: puzzle.run(a, spec=spec))
+        assert calls == 1
+        assert _identical(fast, slow)
+
+
+@compiled
+def test_the_c_loop_with_python_touch_callbacks_gives_the_same_rollouts(monkeypatch):
+    r"""A module built before the C touch callbacks runs the C loop with Python's callbacks."""
+    puzzle = _puzzle("00023")
+    rng = np.random.default_rng(23)
+    actions = [None, *(puzzle.action_space.sample_legal(rng) for _ in range(6))]
+    with_c = [puzzle.run(a) for a in actions]
+    monkeypatch.setattr(rollout_module, "_TOUCH_BUILT", False)
+    assert all(_identical(a, puzzle.run(action)) for a, action in zip(with_c, actions, strict=True))

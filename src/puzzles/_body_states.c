@@ -15,6 +15,7 @@
  * and the polled touch goal (puzzles.goals.PolledTouching) after the physics.
  */
 #include <math.h>
+#include <stdint.h>
 
 typedef struct { double x, y; } vect;
 typedef vect (*get_vect_fn)(void *body);
@@ -216,5 +217,116 @@ int run_loop(rollout_loop *s, const body_reader *r) {
             settle_step(s, r);
         if (won(s) || s->t >= s->max_time)
             return LOOP_DONE;
+    }
+}
+
+/* A polled touch goal's contact callbacks (puzzles.world.Simulation's touch_begin and
+ * touch_end, with the restitution threshold's bounce test), in C for the duration of run_loop.
+ *
+ * Python's callbacks count a contact when the two shapes' names are the goal's pair; here the
+ * goal objects' shapes are listed by pointer instead, which names the same shapes. The count is
+ * the loop's contacts, which Python copies back to the tracker whenever run_loop returns. The
+ * bounce test makes Chipmunk's calls that Python's makes, with its arithmetic (no contraction),
+ * so contacts slower than the threshold become inelastic exactly as there.
+ *
+ * touch_install swaps these callbacks into the world's collision handlers (Chipmunk's public
+ * cpCollisionHandler struct, whose callbacks pymunk set), keeping what was there; touch_restore
+ * puts it back, so that outside the loop (placement steps, removal at garbage collection)
+ * pymunk's Python callbacks run as before. */
+typedef struct { vect point_a, point_b; double distance; } contact_point;
+typedef struct { int count; vect normal; contact_point points[2]; } contact_point_set;
+typedef struct {
+    uintptr_t type_a, type_b;
+    void *begin, *pre_solve, *post_solve, *separate, *user_data;
+} collision_handler;
+
+typedef void (*arbiter_shapes_fn)(void *arbiter, void **a, void **b);
+typedef void *(*shape_body_fn)(void *shape);
+typedef contact_point_set (*point_set_fn)(void *arbiter);
+typedef vect (*velocity_at_fn)(void *body, vect point);
+typedef vect (*arbiter_vect_fn)(void *arbiter);
+typedef void (*set_restitution_fn)(void *arbiter, double value);
+
+typedef struct touch_goal {
+    rollout_loop *loop;                   /* whose contacts the callbacks count */
+    void **shapes_a, **shapes_b;          /* the goal objects' shapes */
+    int n_a, n_b, any;                    /* any: the goal's second object is any other */
+    double threshold;                     /* restitution threshold, px/s; 0: none */
+    /* cpArbiterGetShapes, cpShapeGetBody, cpArbiterGetContactPointSet,
+     * cpBodyGetVelocityAtWorldPoint, cpArbiterGetNormal, cpArbiterSetRestitution */
+    void *arbiter_shapes, *shape_body, *point_set, *velocity_at, *normal, *set_restitution;
+    int n_handlers;                       /* at most 4 */
+    void *handlers[4];                    /* cpCollisionHandler pointers */
+    void *saved[12];                      /* each one's begin, separate and user data */
+} touch_goal;
+
+static int has_shape(void *const *shapes, int n, const void *shape) {
+    for (int i = 0; i < n; i++)
+        if (shapes[i] == shape)
+            return 1;
+    return 0;
+}
+
+/* Touching._matches: a in (x, y) for "any", else {x, y} == {a, b}. */
+static int touch_matches(const touch_goal *g, const void *x, const void *y) {
+    int xa = has_shape(g->shapes_a, g->n_a, x), ya = has_shape(g->shapes_a, g->n_a, y);
+    if (g->any)
+        return xa || ya;
+    return (xa && has_shape(g->shapes_b, g->n_b, y)) || (ya && has_shape(g->shapes_b, g->n_b, x));
+}
+
+/* Simulation._install_restitution_threshold's bounce test. */
+static void bounce(const touch_goal *g, void *arbiter, void *a, void *b) {
+    contact_point_set points = ((point_set_fn)g->point_set)(arbiter);
+    if (!points.count)
+        return;
+    vect p = points.points[0].point_a;
+    velocity_at_fn velocity = (velocity_at_fn)g->velocity_at;
+    shape_body_fn body = (shape_body_fn)g->shape_body;
+    vect va = velocity(body(a), p), vb = velocity(body(b), p);
+    vect n = ((arbiter_vect_fn)g->normal)(arbiter);
+    if (-((vb.x - va.x) * n.x + (vb.y - va.y) * n.y) < g->threshold)
+        ((set_restitution_fn)g->set_restitution)(arbiter, 0.0);
+}
+
+static unsigned char touch_begin(void *arbiter, void *space, void *data) {
+    const touch_goal *g = (const touch_goal *)data;
+    void *a, *b;
+    (void)space;
+    ((arbiter_shapes_fn)g->arbiter_shapes)(arbiter, &a, &b);
+    if (touch_matches(g, a, b))
+        g->loop->contacts += 1;
+    if (g->threshold != 0.0)
+        bounce(g, arbiter, a, b);
+    return 1;
+}
+
+static void touch_separate(void *arbiter, void *space, void *data) {
+    const touch_goal *g = (const touch_goal *)data;
+    void *a, *b;
+    (void)space;
+    ((arbiter_shapes_fn)g->arbiter_shapes)(arbiter, &a, &b);
+    if (touch_matches(g, a, b) && g->loop->contacts > 0)
+        g->loop->contacts -= 1; /* max(contacts - 1, 0) */
+}
+
+void touch_install(touch_goal *g) {
+    for (int i = 0; i < g->n_handlers; i++) {
+        collision_handler *h = (collision_handler *)g->handlers[i];
+        g->saved[3 * i] = h->begin;
+        g->saved[3 * i + 1] = h->separate;
+        g->saved[3 * i + 2] = h->user_data;
+        h->begin = (void *)touch_begin;
+        h->separate = (void *)touch_separate;
+        h->user_data = g;
+    }
+}
+
+void touch_restore(touch_goal *g) {
+    for (int i = 0; i < g->n_handlers; i++) {
+        collision_handler *h = (collision_handler *)g->handlers[i];
+        h->begin = g->saved[3 * i];
+        h->separate = g->saved[3 * i + 1];
+        h->user_data = g->saved[3 * i + 2];
     }
 }

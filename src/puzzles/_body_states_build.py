@@ -20,6 +20,8 @@ ffibuilder.cdef(STRUCTS + """
 void read_states(const body_reader *r, int n, void **bodies, double *out);
 int all_still(const body_reader *r, int n, void **bodies, double speed2, double angular);
 int run_loop(rollout_loop *s, const body_reader *r);
+void touch_install(touch_goal *g);
+void touch_restore(touch_goal *g);
 """)
 ffibuilder.set_source(
     "puzzles._body_states",

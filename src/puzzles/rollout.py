@@ -22,6 +22,7 @@ from pymunk._chipmunk import lib as _cp
 
 from puzzles.compiled import Preference, chipmunk_function, load, void_pointer
 from puzzles.goals import NOT_IN, PolledTouching
+from puzzles.spec import ANY
 from puzzles.world import Simulation
 
 _compiled = load("_body_states")  # without it, pymunk's calls give the same values
@@ -166,6 +167,14 @@ if _compiled is not None:
 # The loop as this rollout.py drives it (a module built from an older _body_states.c lacks it).
 _LOOP_BUILT = (_compiled is not None and hasattr(_compiled.lib, "run_loop")
                and "polled" in dict(_compiled.ffi.typeof("rollout_loop").fields))
+# The touch goal's contact callbacks in C (likewise missing from an older build).
+_TOUCH_BUILT = _LOOP_BUILT and hasattr(_compiled.lib, "touch_install")
+if _TOUCH_BUILT:
+    _TOUCH_FUNCTIONS = {name: chipmunk_function(_compiled, fn) for name, fn in (
+        ("arbiter_shapes", "cpArbiterGetShapes"), ("shape_body", "cpShapeGetBody"),
+        ("point_set", "cpArbiterGetContactPointSet"),
+        ("velocity_at", "cpBodyGetVelocityAtWorldPoint"), ("normal", "cpArbiterGetNormal"),
+        ("set_restitution", "cpArbiterSetRestitution"))}
 
 
 @dataclass
@@ -413,6 +422,9 @@ def _compiled_loop(sim: Simulation, max_time: float, rec: _Recorder | None, bodi
             s.gap_a, s.gap_b = void_pointer(_compiled, a), void_pointer(_compiled, b)
     s.sim_time = sim.time
     sim._loop = s
+    touch = _touch_in_c(sim, s)  # the goal's contact callbacks in C while the loop runs
+    if touch is not None:
+        lib.touch_install(touch[0])
     try:
         while True:
             _to_c(s, p, sim)
@@ -423,6 +435,7 @@ def _compiled_loop(sim: Simulation, max_time: float, rec: _Recorder | None, bodi
             p.still_since = s.still_since if s.still else None
             if polled:
                 tracker.streak, tracker.longest, tracker.t_in = s.streak, s.longest, s.time_in
+                tracker.contacts = s.contacts
             if rec:
                 rec.count = s.count
             if code == _LOOP_FULL:
@@ -433,7 +446,43 @@ def _compiled_loop(sim: Simulation, max_time: float, rec: _Recorder | None, bodi
             elif code == _LOOP_DONE or _ends(sim, p, max_time, bodies, settle):
                 return
     finally:
+        if touch is not None:
+            lib.touch_restore(touch[0])
         sim._loop = None
+
+
+def _touch_in_c(sim: Simulation, s: Any) -> tuple | None:
+    r"""The polled touch goal's contact callbacks in C (``touch_goal`` of
+    ``puzzles._body_states``), counting into the loop state ``s``, with the arrays they read.
+
+    ``None`` keeps Python's: not built, no touch callbacks (other goals), or the handlers'
+    ``begin`` / ``separate`` are no longer the world's own (something replaced them). The
+    goal's objects are given as the shapes whose ``name`` is theirs: the shapes that Python's
+    callbacks match by name.
+    """
+    tracker, touch = sim.tracker, sim._touch
+    if not (_TOUCH_BUILT and touch is not None and type(tracker) is PolledTouching):
+        return None
+    begin, end, pairs, threshold = touch
+    handlers = [sim.space.add_collision_handler(*pair) for pair in pairs]
+    if len(pairs) > 4 or any(h.begin is not begin or h.separate is not end for h in handlers):
+        return None
+    ffi = _compiled.ffi
+    shapes = sim.space.shapes
+
+    def named(name: str) -> Any:
+        return ffi.new("void *[]", [void_pointer(_compiled, shape._shape) for shape in shapes
+                                    if getattr(shape, "name", None) == name])
+
+    shapes_a, shapes_b = named(tracker.a), named(tracker.b)
+    g = ffi.new("touch_goal *", _TOUCH_FUNCTIONS)
+    g.loop, g.any, g.threshold = s, tracker.b == ANY, threshold or 0.0
+    g.shapes_a, g.n_a, g.shapes_b, g.n_b = shapes_a, len(shapes_a), shapes_b, len(shapes_b)
+    g.n_handlers = len(pairs)
+    for i, pair in enumerate(pairs):
+        g.handlers[i] = void_pointer(_compiled,
+                                     _cp.cpSpaceAddCollisionHandler(sim.space._space, *pair))
+    return g, shapes_a, shapes_b
 
 
 def _to_c(s: Any, p: _Progress, sim: Simulation) -> None:

@@ -180,6 +180,9 @@ class Simulation:
     # The compiled rollout loop stepping this world, if one is (``puzzles.rollout``): while it
     # runs it holds the clock (``sim_time``), and the goal callbacks set its ``events``.
     _loop: Any = field(init=False, default=None, repr=False)
+    # A touch goal's contact callbacks as installed, for the compiled loop to stand in for:
+    # (touch_begin, touch_end, collision type pairs, restitution threshold or None).
+    _touch: tuple | None = field(init=False, default=None, repr=False)
 
     def __post_init__(self) -> None:
         self.physics = resolve_physics(self.spec, self.physics)
@@ -408,9 +411,11 @@ class Simulation:
             self.tracker.contact_end(a.name, b.name)
             self._contact_event()
 
-        for solid in (COLTYPE_SOLID, COLTYPE_PLACED):
-            h = self.space.add_collision_handler(solid, COLTYPE_SOLID)
+        pairs = tuple((solid, COLTYPE_SOLID) for solid in (COLTYPE_SOLID, COLTYPE_PLACED))
+        for pair in pairs:
+            h = self.space.add_collision_handler(*pair)
             h.begin, h.separate = touch_begin, touch_end
+        self._touch = (touch_begin, touch_end, pairs, threshold if bounce else None)
 
     def _install_restitution_threshold(self, threshold: float) -> Callable[..., bool]:
         """A ``begin`` callback that makes contacts starting slower than ``threshold`` px/s
