@@ -16,6 +16,7 @@ reaches Chipmunk (:class:`~puzzles.spec.PuzzleFormatError` naming the object oth
 from __future__ import annotations
 
 import math
+import weakref
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from functools import cached_property
@@ -94,9 +95,12 @@ class Entity:
 def _shape_common(
     shape: pm.Shape, name: str, friction: float, elasticity: float, coltype: int = COLTYPE_SOLID
 ) -> pm.Shape:
-    shape.friction = friction
-    shape.elasticity = elasticity
-    shape.collision_type = coltype
+    # What pymunk's property setters call, without their Python layers (a world is built for
+    # every rollout).
+    handle = shape._shape
+    _cp.cpShapeSetFriction(handle, friction)
+    _cp.cpShapeSetElasticity(handle, elasticity)
+    _cp.cpShapeSetCollisionType(handle, coltype)
     shape.name = name
     return shape
 
@@ -107,6 +111,23 @@ def _sensor(body: pm.Body, vertices, name: str, coltype: int) -> pm.Shape:
     shape.collision_type = coltype
     shape.name = name
     return shape
+
+
+_RECIPES: dict[int, tuple[weakref.ReferenceType, tuple]] = {}
+
+
+def _recipes(sim: Simulation) -> tuple:
+    r"""The recipes of ``sim.spec``'s objects (:meth:`Simulation._recipe`), computed once per
+    spec object while it lives: a puzzle builds a world from the same spec for every rollout.
+    They depend on the spec alone (the physics' polygon radius is applied when building)."""
+    spec = sim.spec
+    key = id(spec)
+    entry = _RECIPES.get(key)
+    if entry is not None and entry[0]() is spec:
+        return entry[1]
+    recipes = tuple(sim._recipe(obj) for obj in spec.objects)
+    _RECIPES[key] = (weakref.ref(spec, lambda _, key=key: _RECIPES.pop(key, None)), recipes)
+    return recipes
 
 
 def _mass_error(puzzle: str, name: str, what: str) -> PuzzleFormatError:
@@ -121,10 +142,16 @@ def _checked_body(puzzle: str, name: str, mass: float, moment: float) -> pm.Body
     Raises:
         PuzzleFormatError: they are not (names the puzzle and the object).
     """
+    _check_mass(puzzle, name, mass, moment)
+    return pm.Body(mass, moment)
+
+
+def _check_mass(puzzle: str, name: str, mass: float, moment: float) -> None:
+    r"""Raise :class:`~puzzles.spec.PuzzleFormatError` (naming the puzzle and the object) unless
+    the mass and moment are positive and finite."""
     for what, value in (("mass", mass), ("moment of inertia", moment)):
         if not (0 < value < math.inf):
             raise _mass_error(puzzle, name, f"has {what} {value!r}")
-    return pm.Body(mass, moment)
 
 
 def _is_static(puzzle: str, name: str, density: float, mass: float) -> bool:
@@ -198,8 +225,7 @@ class Simulation:
             if value is not None:  # None keeps Chipmunk's default, bit for bit
                 setattr(self.space, setting, value)
         self._static = self.space.static_body
-        for obj in self.spec.objects:
-            self.entities[obj.name] = self._add_object(obj)
+        self._add_objects()
         for zone in self.spec.zones:
             self.space.add(_sensor(self._static, zone.vertices, zone.name, COLTYPE_BLOCKED))
         self.tracker = make_tracker(self.spec.goal, self._clock, self._centre_inside,
@@ -266,39 +292,84 @@ class Simulation:
             return Entity(obj.name, "goal", None, [], sensor)
         return getattr(self, f"_add_{obj.kind}")(obj, *self._material(obj))
 
-    def _add_poly(self, obj, density, friction, elasticity, coltype=COLTYPE_SOLID) -> Entity:
+    def _add_objects(self) -> None:
+        r"""Add the spec's objects in order: polygons and balls from their recipes (cached per
+        spec, see :func:`_recipes`), the other kinds directly."""
+        for obj, recipe in zip(self.spec.objects, _recipes(self), strict=True):
+            if recipe is None:
+                entity = self._add_object(obj)
+            elif obj.kind == "poly":
+                entity = self._make_poly(obj.name, recipe)
+            else:
+                entity = self._make_ball(obj.name, recipe)
+            self.entities[obj.name] = entity
+
+    def _recipe(self, obj) -> tuple | None:
+        r"""What building a polygon or ball takes that depends on the spec alone (``None`` for
+        other kinds). Raises as building would (:class:`~puzzles.spec.PuzzleFormatError`)."""
+        if obj.kind == "poly":
+            return self._poly_recipe(obj, *self._material(obj))
+        if obj.kind == "ball":
+            return self._ball_recipe(obj, *self._material(obj))
+        return None
+
+    def _poly_recipe(self, obj, density, friction, elasticity) -> tuple:
+        r"""``(vertices, mass, moment, centre, friction, elasticity)``: world vertices and
+        ``None`` for mass, moment and centre when static, else vertices about the centroid."""
         verts = [(float(x), float(y)) for x, y in obj.vertices]
         mass = density * geometry.area(verts)
         if _is_static(self.spec.name, obj.name, density, mass):
-            shape = _shape_common(
-                pm.Poly(self._static, verts, radius=self._poly_radius), obj.name, friction,
-                elasticity, coltype,
-            )
-            self.space.add(shape)
-            return Entity(obj.name, "poly", None, [shape])
+            return verts, None, None, None, friction, elasticity
         cx, cy = geometry.centroid(verts)
         local = [(x - cx, y - cy) for x, y in verts]
-        body = self._body(obj.name, mass, pm.moment_for_poly(mass, local))
-        shape = _shape_common(pm.Poly(body, local, radius=self._poly_radius), obj.name, friction,
-                              elasticity, coltype)
-        body.position = (cx, cy)
-        self.space.add(body, shape)
-        return Entity(obj.name, "poly", body, [shape])
+        moment = pm.moment_for_poly(mass, local)
+        _check_mass(self.spec.name, obj.name, mass, moment)  # Chipmunk would abort on them
+        return local, mass, moment, (cx, cy), friction, elasticity
 
-    def _add_ball(self, obj, density, friction, elasticity) -> Entity:
+    def _make_poly(self, name: str, recipe: tuple, coltype: int = COLTYPE_SOLID) -> Entity:
+        verts, mass, moment, centre, friction, elasticity = recipe
+        if mass is None:
+            shape = _shape_common(pm.Poly(self._static, verts, radius=self._poly_radius), name,
+                                  friction, elasticity, coltype)
+            self.space.add(shape)
+            return Entity(name, "poly", None, [shape])
+        body = pm.Body(mass, moment)
+        shape = _shape_common(pm.Poly(body, verts, radius=self._poly_radius), name, friction,
+                              elasticity, coltype)
+        _cp.cpBodySetPosition(body._body, centre)  # what pymunk's position setter calls
+        self.space.add(body, shape)
+        return Entity(name, "poly", body, [shape])
+
+    def _add_poly(self, obj, density, friction, elasticity, coltype=COLTYPE_SOLID) -> Entity:
+        return self._make_poly(obj.name, self._poly_recipe(obj, density, friction, elasticity),
+                               coltype)
+
+    def _ball_recipe(self, obj, density, friction, elasticity) -> tuple:
+        r"""``(radius, centre, mass, moment, friction, elasticity)``, ``None`` for mass and
+        moment when static."""
         r = float(obj.radius)
         mass = density * math.pi * r * r
+        centre = tuple(obj.center)
         if _is_static(self.spec.name, obj.name, density, mass):
-            shape = _shape_common(
-                pm.Circle(self._static, r, tuple(obj.center)), obj.name, friction, elasticity
-            )
+            return r, centre, None, None, friction, elasticity
+        moment = pm.moment_for_circle(mass, 0, r)
+        _check_mass(self.spec.name, obj.name, mass, moment)  # Chipmunk would abort on them
+        return r, centre, mass, moment, friction, elasticity
+
+    def _make_ball(self, name: str, recipe: tuple) -> Entity:
+        r, centre, mass, moment, friction, elasticity = recipe
+        if mass is None:
+            shape = _shape_common(pm.Circle(self._static, r, centre), name, friction, elasticity)
             self.space.add(shape)
-            return Entity(obj.name, "ball", None, [shape])
-        body = self._body(obj.name, mass, pm.moment_for_circle(mass, 0, r))
-        shape = _shape_common(pm.Circle(body, r, (0, 0)), obj.name, friction, elasticity)
-        body.position = tuple(obj.center)
+            return Entity(name, "ball", None, [shape])
+        body = pm.Body(mass, moment)
+        shape = _shape_common(pm.Circle(body, r, (0, 0)), name, friction, elasticity)
+        _cp.cpBodySetPosition(body._body, centre)  # what pymunk's position setter calls
         self.space.add(body, shape)
-        return Entity(obj.name, "ball", body, [shape])
+        return Entity(name, "ball", body, [shape])
+
+    def _add_ball(self, obj, density, friction, elasticity) -> Entity:
+        return self._make_ball(obj.name, self._ball_recipe(obj, density, friction, elasticity))
 
     def _add_segment(self, obj, density, friction, elasticity) -> Entity:
         r = obj.width / 2
