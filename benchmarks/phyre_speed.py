@@ -69,8 +69,8 @@ def main() -> None:
     print("|---|---:|---:|")
     for key in ("real", *OURS):
         ms = 1000 * float(np.median(times[key]))
-        print(f"| {'real PHYRE (Box2D, C++)' if key == 'real' else key} | {ms:.1f} | "
-              f"{ms / real_ms:.1f}x |")
+        print(f"| {'real PHYRE (Box2D, C++)' if key == 'real' else key} | {ms:.2f} | "
+              f"{ms / real_ms:.2f}x |")
 
 
 if __name__ == "__main__":

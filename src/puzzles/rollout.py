@@ -457,8 +457,9 @@ def _touch_in_c(sim: Simulation, s: Any) -> tuple | None:
 
     ``None`` keeps Python's: not built, no touch callbacks (other goals), or the handlers'
     ``begin`` / ``separate`` are no longer the world's own (something replaced them). The
-    goal's objects are given as the shapes whose ``name`` is theirs: the shapes that Python's
-    callbacks match by name.
+    goal's objects are given as their entities' solid shapes: the only shapes of their names
+    that reach these handlers (sensors and zones have collision types of their own), which
+    Python's callbacks match by name.
     """
     tracker, touch = sim.tracker, sim._touch
     if not (_TOUCH_BUILT and touch is not None and type(tracker) is PolledTouching):
@@ -468,11 +469,11 @@ def _touch_in_c(sim: Simulation, s: Any) -> tuple | None:
     if len(pairs) > 4 or any(h.begin is not begin or h.separate is not end for h in handlers):
         return None
     ffi = _compiled.ffi
-    shapes = sim.space.shapes
 
     def named(name: str) -> Any:
-        return ffi.new("void *[]", [void_pointer(_compiled, shape._shape) for shape in shapes
-                                    if getattr(shape, "name", None) == name])
+        entity = sim.entities.get(name)
+        shapes = entity.shapes if entity is not None else []
+        return ffi.new("void *[]", [void_pointer(_compiled, shape._shape) for shape in shapes])
 
     shapes_a, shapes_b = named(tracker.a), named(tracker.b)
     g = ffi.new("touch_goal *", _TOUCH_FUNCTIONS)
