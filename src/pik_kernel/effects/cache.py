@@ -65,6 +65,23 @@ def _distinct_part(actions: Tensor) -> Tensor:
     return part
 
 
+def _view_key(t: Tensor) -> tuple:
+    r"""What picks ``t`` out of the memory it views: its offset, shape, strides and dtype."""
+    return t.storage_offset(), tuple(t.shape), t.stride(), t.dtype
+
+
+def _row_slice(t: Tensor, base: Tensor) -> slice | None:
+    r"""The rows ``a:b`` of ``base`` that ``t`` is, if ``t`` is ``base[..., a:b, :]`` (same
+    batch shape and strides, at least one batch dimension), else ``None``."""
+    if t.dim() < 3 or t.shape[:-2] != base.shape[:-2] or t.shape[-1] != base.shape[-1] \
+            or t.stride() != base.stride() or base.stride(-2) == 0:
+        return None
+    start, rest = divmod(t.storage_offset() - base.storage_offset(), base.stride(-2))
+    if rest or start < 0 or start + t.shape[-2] > base.shape[-2]:
+        return None
+    return slice(start, start + t.shape[-2])
+
+
 def _row_keys(flat: Tensor) -> list[Key]:
     r"""Cache keys of ``m x d`` action rows: the dtype and the raw bytes of each row."""
     rows = flat.detach().cpu().contiguous()
@@ -85,11 +102,18 @@ class CachedEffects(nn.Module):
     * Two rows that differ in any bit (including ``0.0`` vs ``-0.0``, or the same values in
       another dtype) are different keys: query with the dtype the rows were cached in.
     * Cached effects are detached (constants), in the dtype the wrapped model returned them;
-      the result is moved to the device of the actions but not cast. When the wrapped model is
-      differentiable (:func:`~pik_kernel.effects.protocol.is_differentiable`) and the actions
-      require grad, the cached values are returned with the wrapped model's gradient (the
-      model is called on those rows too): values as cached, overrides included, and a
-      gradient for the optimiser.
+      the result is moved to the device of the actions but not cast.
+    * When the wrapped model is differentiable
+      (:func:`~pik_kernel.effects.protocol.is_differentiable`) and the actions require grad
+      (``optimize_acqf``), the wrapped model is called once, with autograd: cached rows keep
+      their cached values (overrides included) with the model's gradient, so that an
+      optimiser started on an executed action still has a direction; new rows get the model's
+      values and gradient and are not cached (an optimiser's iterates would only fill the
+      cache). A batch slice that repeats the first bitwise (gpytorch's ``b`` copies of the
+      training inputs in a batch of ``b`` posteriors) is computed once, and its gradient
+      reaches the first copy only. The same view of the same tensor, unmodified, queried
+      again before a backward pass has gone through the answer (a posterior's variance and
+      its cross-covariance both read the test points) gets the same answer, graph included.
     * The wrapped model is assumed frozen; if it is an ``nn.Module`` it is frozen here (no
       parameter requires grad, eval mode). Call :meth:`clear` if it ever changes (that also
       forgets every :meth:`override`).
@@ -138,6 +162,8 @@ class CachedEffects(nn.Module):
         # training tensor hundreds of times, and keying its rows each time costs more than
         # the kernel itself. Any change to the cache forgets it.
         self._last: tuple[Tensor, int, Tensor] | None = None
+        # The same for queries with autograd (see _live); dropped once a backward pass uses it.
+        self._last_live: tuple[Tensor, tuple, Tensor] | None = None
         self.hits = 0
         self.misses = 0
         # Counts the changes to cached values (overrides, clears), so that a kernel keeping
@@ -150,7 +176,7 @@ class CachedEffects(nn.Module):
     def clear(self) -> None:
         r"""Empty the cache (overrides included) and reset the hit/miss counters."""
         self._cache.clear()
-        self._last = None
+        self._last = self._last_live = None
         self.revision += 1
         self.hits = 0
         self.misses = 0
@@ -183,16 +209,17 @@ class CachedEffects(nn.Module):
 
     def forward(self, actions: Tensor) -> Tensor:
         r"""Effects of ``actions``: ``batch_shape x n x d -> batch_shape x n x D x s``."""
-        live = self.differentiable and actions.requires_grad and torch.is_grad_enabled()
+        if self.differentiable and actions.requires_grad and torch.is_grad_enabled():
+            return self._live(actions)
         # Inference tensors have no version counter; an LRU cache must see every query.
-        memo = not live and self.max_size is None and not actions.is_inference()
+        memo = self.max_size is None and not actions.is_inference()
         last = self._last
         if memo and last is not None and last[0] is actions and last[1] == actions._version:
             self.hits += actions.shape[:-1].numel()
             return last[2]
         batch = actions.shape[:-1]
         out_shape = batch + torch.Size([self.num_objects, self.effect_dim])
-        distinct = actions if live else _distinct_part(actions)
+        distinct = _distinct_part(actions)
         if distinct is not actions:
             # Key each distinct row once, not once per repeat: the answer is the same rows'
             # cached effects, laid out as a full query's (contiguous), so every value and
@@ -202,13 +229,60 @@ class CachedEffects(nn.Module):
             result = result.expand(out_shape).contiguous()
         else:
             result = self._lookup(actions)
-        if live:
-            flat = actions.reshape(-1, actions.shape[-1])
-            grad = self.model(flat).to(result).reshape(out_shape)
-            return result + (grad - grad.detach())  # the model's gradient
         if memo:
             self._last = (actions, actions._version, result)
         return result
+
+    def _live(self, actions: Tensor) -> Tensor:
+        r"""Effects of ``batch_shape x n x d`` actions that require grad, with the wrapped
+        model's gradient (see the Caveats).
+
+        A view of rows ``a:b`` of a tensor of the same batch shape (gpytorch's test and
+        training points, slices of one ``cat``) is answered from the effects of the whole
+        tensor, computed on the first such query: one model call per posterior."""
+        out_shape = actions.shape[:-1] + torch.Size([self.num_objects, self.effect_dim])
+        if out_shape.numel() == 0:
+            return actions.new_zeros(out_shape)
+        base = actions if actions._base is None else actions._base
+        rows = _row_slice(actions, base) if base.requires_grad else None
+        key = (base._version, None if rows is not None else _view_key(actions))
+        last = self._last_live
+        if last is None or last[0] is not base or last[1] != key:
+            whole = self._live_effects(base if rows is not None else actions)
+            self._last_live = last = (base, key, whole)
+            if whole.requires_grad:
+                whole.register_hook(self._forget_live)
+        else:
+            self.hits += actions.shape[:-1].numel()
+        return last[2] if rows is None else last[2][..., rows, :, :]
+
+    def _live_effects(self, actions: Tensor) -> Tensor:
+        r"""``batch_shape x n x D x s`` effects with the model's gradient, in one model call:
+        cached rows keep their values; a position ``j`` of the ``n`` whose rows are the same
+        bits in every batch slice is computed once (its gradient reaches the first slice)."""
+        n, d = actions.shape[-2:]
+        slices = actions.reshape(-1, n, d)
+        same = (_bits(slices) == _bits(slices[:1])).reshape(len(slices), n, -1).all(-1).all(0)
+        once, each = same.nonzero().squeeze(-1), (~same).nonzero().squeeze(-1)
+        flat = torch.cat([slices[0, once], slices[:, each].reshape(-1, d)])
+        index = torch.empty(len(slices), n, dtype=torch.long)
+        index[:, once] = torch.arange(len(once))
+        index[:, each] = len(once) + torch.arange(len(slices) * len(each)).reshape(len(slices), -1)
+        keys = _row_keys(flat)
+        cached = [self._cache.get(k) for k in keys]
+        known = sum(c is not None for c in cached)
+        self.hits += index.numel() - len(keys) + known
+        self.misses += len(keys) - known
+        self._evict([k for k, c in zip(keys, cached) if c is not None])
+        live = check_effects_shape(self.model(flat), flat, self)
+        values = torch.stack([live[i].detach() if c is None else c.to(live)
+                              for i, c in enumerate(cached)])
+        values = (values + (live - live.detach())).to(actions.device)  # the model's gradient
+        return values[index].reshape(actions.shape[:-1] + values.shape[-2:])
+
+    def _forget_live(self, grad: Tensor) -> None:
+        r"""A backward pass reached the last live answer: its graph may be freed now."""
+        self._last_live = None
 
     def _lookup(self, actions: Tensor) -> Tensor:
         r"""Cached effects of ``batch_shape x n x d`` actions (rows never seen are computed,
@@ -264,7 +338,7 @@ class CachedEffects(nn.Module):
             value = value.to(dtype=row.dtype)
         key = _row_keys(row)[0]
         self._cache[key] = value
-        self._last = None
+        self._last = self._last_live = None
         self.revision += 1
         self._evict([key])
         return value

@@ -86,6 +86,20 @@ def effects_from_tracks(objects: Tensor, tool: Tensor, step: float, params: Effe
     return out
 
 
+def _with_disc_radius(g: Any, rounded: Tensor, radius: Tensor) -> Any:
+    r"""The graph ``g`` of ``m`` placed discs of radii ``rounded`` with the placed body
+    (its last node) given the radii ``radius`` instead, differentiably: its point radii, and
+    its mass and area features, which grow as the radius squared."""
+    last = g.centre.shape[1] - 1
+    dtype = g.pads.dtype
+    growth = (radius / rounded).to(dtype) ** 2  # m
+    pads, props = g.pads.clone(), g.props.clone()
+    pads[:, last] = radius.to(dtype)[:, None].expand_as(pads[:, last])
+    # props[..., :2] = log1p(mass) / 10, log1p(area) / 10 (SceneBank.graph's features).
+    props[:, last, :2] = torch.log1p(torch.expm1(10.0 * props[:, last, :2]) * growth[:, None]) / 10
+    return g._replace(pads=pads, props=props)
+
+
 def _box_centre(points: np.ndarray, pads: np.ndarray) -> np.ndarray:
     lo = (points - pads[:, None]).min(0)
     hi = (points + pads[:, None]).max(0)
@@ -102,12 +116,16 @@ class NetworkEffects(nn.Module):
     action space's geometric rule; nothing is simulated) have zero effects. Rows are processed
     in chunks of ``chunk``; no gradient reaches the network's weights.
 
-    Effects are differentiable in the placement point (:attr:`differentiable`, when the action
-    space encodes it linearly, as tool placements do): called on actions that require grad,
-    with gradients enabled, the network runs with autograd so that BoTorch's ``optimize_acqf``
-    can follow the gradient through the kernel. The categorical column and the legality rule
-    have no gradient, and effects are piecewise smooth (an event or ``min_change`` threshold
-    crossed jumps).
+    Effects are differentiable in the placement (:attr:`differentiable`) when the action space
+    places the body at a point, and a disc's radius, that are affine in its continuous unit
+    columns up to a rounding of at most one unit (:meth:`_placement_map`): Virtual Tools' tool
+    point exactly, PHYRE's ball ``(x, y, r)`` up to its whole pixels. Called on actions that
+    require grad, with gradients enabled, the network then runs with autograd on that affine
+    placement, unrounded, so that BoTorch's ``optimize_acqf`` can follow the gradient through
+    the kernel. Without autograd the effects are those of the placement as simulated (PHYRE:
+    rounded to whole pixels; the two differ by under a pixel). A categorical column (the tool)
+    and the legality rule have no gradient, and effects are piecewise smooth (an event or
+    ``min_change`` threshold crossed jumps).
 
     Caveat: the network predicts exact (noise-free) dynamics from the scene as it starts; its
     effects are its best single guess, not an average over possible futures.
@@ -158,7 +176,7 @@ class NetworkEffects(nn.Module):
         self._shapes: dict[tuple, tuple[ToolShape, np.ndarray]] = {}
         self._baseline = self._baseline_tracks(steps + 1) if self.params.counterfactual else None
         self.predictions = 0
-        self.differentiable = self._point_encoding()
+        self.differentiable = self._placement_map()
 
     def _baseline_tracks(self, T: int) -> Tensor:
         r"""``T x D x 2`` box centres of the puzzle's no-action rollout at the network's steps:
@@ -167,21 +185,42 @@ class NetworkEffects(nn.Module):
         times = np.arange(T) * self.step
         return torch.from_numpy(baseline_centres(self.puzzle.baseline, self.objects, times))
 
-    def _point_encoding(self) -> bool:
-        r"""Whether the first two continuous columns are the placement point, linear in the
-        unit encoding (``lower + u * (upper - lower)``): then effects are differentiable in
-        them (:attr:`differentiable`)."""
+    def _placement_map(self) -> bool:
+        r"""Whether the placement is affine in the continuous unit columns, up to rounding.
+
+        The placement point ``(x, y)`` and, for a disc, its ``radius`` are read at the unit
+        encoding's origin and at each continuous column set to 1 (categorical columns at their
+        first category), which gives an affine map ``offset + u_cont @ slope``; it must then
+        agree with the placements of random rows to within one unit (the space may round to
+        whole pixels, as PHYRE's does), else the effects are not differentiable. Sets
+        ``_cont_dims`` (``k``), ``_offset`` (``c``) and ``_slope`` (``k x c``, ``c = 2`` or 3).
+        """
         sp = self.space
-        dims = list(sp.cont_dims)[:2]
+        dims = list(sp.cont_dims)
         if len(dims) < 2:
             return False
-        lo, hi = np.asarray(sp.lower, float)[:2], np.asarray(sp.upper, float)[:2]
-        U = np.random.default_rng(0).random((4, sp.dim))
-        for u, a in zip(U, sp.space.from_unit(U)):
-            p = sp.placement(a)
-            if not np.allclose([p.x, p.y], lo + u[dims] * (hi - lo), rtol=0, atol=1e-9):
-                return False
-        self._point_dims, self._lower, self._upper = dims, lo, hi
+
+        def read(U: np.ndarray) -> np.ndarray | None:
+            rows = []
+            for a in sp.space.from_unit(U):
+                p = sp.placement(a)
+                rows.append((p.x, p.y) if p.radius is None else (p.x, p.y, p.radius))
+            return np.array(rows, float) if len({len(r) for r in rows}) == 1 else None
+
+        corners = np.zeros((len(dims) + 1, sp.dim))
+        corners[np.arange(1, len(dims) + 1), dims] = 1.0
+        probe = np.random.default_rng(0).random((8, sp.dim))
+        probe[:, sp.cat_dims] = 0.0
+        q = read(np.vstack([corners, probe]))
+        if q is None:  # some placements are discs and others not
+            return False
+        offset, slope = q[0], q[1:len(dims) + 1] - q[0]
+        fitted = offset + probe[:, dims] @ slope
+        if not np.all(np.abs(q[len(dims) + 1:] - fitted) <= 1.0 + 1e-9):
+            return False
+        self._cont_dims = dims
+        self._offset = torch.from_numpy(offset)
+        self._slope = torch.from_numpy(slope)
         return True
 
     @property
@@ -200,14 +239,16 @@ class NetworkEffects(nn.Module):
             self._shapes[key] = (s, _box_centre(s.points, s.pads) + s.offset)
         return self._shapes[key]
 
-    def trajectories(self, actions: Sequence[Any], xy: Tensor | None = None
-                     ) -> tuple[Tensor, Tensor, Tensor]:
+    def trajectories(self, actions: Sequence[Any], xy: Tensor | None = None,
+                     radius: Tensor | None = None) -> tuple[Tensor, Tensor, Tensor]:
         r"""Predicted tracks of decoded (legal) actions.
 
         Args:
             actions: ``m`` actions.
-            xy: ``m x 2`` placement points to use instead of the actions' own (the same
-                values, carrying a gradient; see :attr:`differentiable`).
+            xy: ``m x 2`` placement points to use instead of the actions' own (carrying a
+                gradient; see :attr:`differentiable`).
+            radius: ``m`` disc radii to use instead of the placements' own (carrying a
+                gradient; only where every placement is a disc).
 
         Returns:
             ``(objects, tool, angles)``: ``m x T x D x 2`` and ``m x T x 2`` box centres (px)
@@ -221,6 +262,9 @@ class NetworkEffects(nn.Module):
             xy = torch.tensor([(p.x, p.y) for p in placements],
                               dtype=torch.float64).reshape(m, 2)
         g = self.bank.graph(torch.zeros(m, dtype=torch.long), shapes, xy)
+        if radius is not None:
+            g = _with_disc_radius(g, torch.tensor([p.radius for p in placements],
+                                                  dtype=torch.float64), radius)
         # The network may have been cast since (e.g. with the GP it sits in, to float64).
         dtype = next(self.network.parameters()).dtype
         g = type(g)(*(t.to(dtype) if t.is_floating_point() else t for t in g))
@@ -239,15 +283,20 @@ class NetworkEffects(nn.Module):
         with torch.no_grad():
             return self._effects(actions).numpy()
 
-    def _effects(self, actions: Sequence[Any], xy: Tensor | None = None) -> Tensor:
-        r"""``m x D x s`` effects (float64); ``xy``: the ``m x 2`` placement points, with a
-        gradient (rows of illegal actions are zero and get none)."""
+    def _effects(self, actions: Sequence[Any], placed: Tensor | None = None) -> Tensor:
+        r"""``m x D x s`` effects (float64); ``placed``: the ``m x 2`` placement points, or
+        ``m x 3`` points and disc radii, with a gradient (rows of illegal actions are zero, with
+        a zero gradient)."""
         out = torch.zeros(len(actions), self.num_objects, self.effect_dim, dtype=torch.float64)
+        if placed is not None:  # a zero gradient, not none, where nothing is placed
+            out = out + 0.0 * placed[:, :1, None]
         legal = np.flatnonzero(self.space.legal_mask(actions)) if len(actions) else []
         for start in range(0, len(legal), self.chunk):
             idx = legal[start:start + self.chunk]
-            obj, tool, ang = self.trajectories([actions[i] for i in idx],
-                                               None if xy is None else xy[idx])
+            rows = None if placed is None else placed[idx]
+            obj, tool, ang = self.trajectories(
+                [actions[i] for i in idx], None if rows is None else rows[:, :2],
+                None if rows is None or rows.shape[-1] < 3 else rows[:, 2])
             out = out.index_put((torch.as_tensor(idx),),
                                 effects_from_tracks(obj, tool, self.step, self.params, ang,
                                                     self._baseline))
@@ -273,8 +322,7 @@ class NetworkEffects(nn.Module):
             return X.new_zeros(shape)
         actions = self.space.decode(flat.detach())
         if self.differentiable and X.requires_grad and torch.is_grad_enabled():
-            lo, hi = (torch.as_tensor(b, dtype=torch.float64) for b in (self._lower, self._upper))
-            out = self._effects(actions, lo + flat[:, self._point_dims] * (hi - lo))
+            out = self._effects(actions, self._offset + flat[:, self._cont_dims] @ self._slope)
         else:
             out = torch.from_numpy(self.effects_of(actions))
         return out.to(dtype=X.dtype, device=X.device).reshape(shape)
