@@ -51,8 +51,10 @@ def test_pretrained_loads_the_fold_network_and_the_default_one():
 
 
 def test_a_missing_network_names_the_shipped_ones():
-    with pytest.raises(WeightsError, match="phyre-cross-0"):
+    with pytest.raises(WeightsError, match="'phyre' has one network per fold: .*phyre-cross-9"):
         load_network("phyre")
+    with pytest.raises(WeightsError, match="the shipped ones are .*'vt'"):
+        load_network("ramp")
     assert {"vt", *(f"phyre-cross-{k}" for k in range(10))} <= set(shipped_names())
 
 

@@ -123,6 +123,15 @@ def _check(path: Path, required: bool) -> None:
                            f"{expected[:12]}...); the file is corrupt or was replaced")
 
 
+def _missing_hint(name: str) -> str:
+    r"""What to use instead of the shipped weights ``name`` that do not exist."""
+    per_fold = [n for n in shipped_names() if n.startswith(f"{name}-")]
+    if per_fold:
+        return (f"; {name!r} has one network per fold: {per_fold} (or "
+                f"NetworkEffects.pretrained({name!r}, puzzle, fold=K))")
+    return f"; the shipped ones are {shipped_names()}; build these with `{reproduce(name)}`"
+
+
 def load_network(source: str | Path, dtype: torch.dtype = torch.float32
                  ) -> tuple[DynamicsNetwork, dict[str, Any]]:
     r"""A frozen network from a family's shipped weights or a weights file.
@@ -143,8 +152,7 @@ def load_network(source: str | Path, dtype: torch.dtype = torch.float32
     shipped = not (isinstance(source, Path) or str(source).endswith(".pt"))
     path = shipped_path(str(source)) if shipped else Path(source)
     if not path.is_file():
-        hint = (f"; the shipped ones are {shipped_names()}; build these with "
-                f"`{reproduce(str(source))}`" if shipped else "")
+        hint = _missing_hint(str(source)) if shipped else ""
         raise WeightsError(f"{path}: dynamics weights not found{hint}")
     _check(path, required=shipped)
     try:
