@@ -64,7 +64,8 @@ def test_optimize_acqf_discrete_with_the_simulator(setup, q):
 def test_optimize_acqf_names_the_remedy_without_gradients(setup):
     puzzle, space, X, Y, _ = setup
     gp = _gp(CachedEffects(SimulatorEffects(puzzle, space)), X[:12], Y[:12])
-    with pytest.raises(RuntimeError, match="optimize_acqf_discrete"):
+    with pytest.raises(RuntimeError, match=r"SimulatorEffects \(in CachedEffects\) is not "
+                                           r"differentiable.*optimize_acqf_discrete"):
         optimize_acqf(UpperConfidenceBound(gp, beta=2.0), bounds=space.bounds(), q=1,
                       num_restarts=1, raw_samples=4)
 

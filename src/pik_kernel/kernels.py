@@ -43,7 +43,7 @@ This module depends only on torch, gpytorch and the effect-model protocol.
 
 from __future__ import annotations
 
-from typing import Literal, NamedTuple
+from typing import Any, Literal, NamedTuple
 
 import torch
 from gpytorch.constraints import Interval, Positive
@@ -83,6 +83,19 @@ def _magnitude_scale_param(module: PhysicsInformedKernel) -> Tensor:
 
 def _magnitude_scale_closure(module: PhysicsInformedKernel, value: Tensor) -> None:
     module._set_magnitude_scale(value)
+
+
+def _not_differentiable(model: Any) -> str:
+    r"""Why ``model`` gives no gradient, naming the model a cache wraps."""
+    inner = getattr(model, "model", None)
+    if inner is None or not hasattr(model, "differentiable"):
+        return f"{type(model).__name__} is not differentiable"
+    name = f"{type(inner).__name__} (in {type(model).__name__})"
+    if getattr(inner, "differentiable", None) is False and hasattr(inner, "space"):
+        return (f"{name} is not differentiable: its action space "
+                f"{type(inner.space.space).__name__} does not place the action affinely "
+                "in its encoded columns")
+    return f"{name} is not differentiable"
 
 
 class PhysicsInformedKernel(Kernel):
@@ -260,11 +273,11 @@ class PhysicsInformedKernel(Kernel):
                 and torch.is_grad_enabled():
             raise RuntimeError(
                 f"PhysicsInformedKernel got actions that require grad (e.g. from "
-                f"botorch.optim.optimize_acqf), but its effect model "
-                f"{type(model).__name__} is not differentiable, so the kernel would not depend "
-                f"on them; optimise over candidate actions with "
-                f"botorch.optim.optimize_acqf_discrete, or use a differentiable effect model "
-                f"(NetworkEffects; or one with differentiable = True)")
+                f"botorch.optim.optimize_acqf), but its effect model {_not_differentiable(model)}"
+                f", so the kernel would not depend on them; optimise over candidate actions "
+                f"with botorch.optim.optimize_acqf_discrete, or use a differentiable effect "
+                f"model (NetworkEffects on a space whose placement is affine in the actions; or "
+                f"one with differentiable = True)")
         x_in = x.detach() if self.detach_effects else x
         if isinstance(model, nn.Module):
             ref = next(
