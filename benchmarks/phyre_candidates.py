@@ -7,9 +7,10 @@ whose candidates solves cannot be solved, whatever the kernel. For each task of 
 (default: the first 10 test tasks of every test template of the 10 cross-template folds), the
 candidates and warm-up actions are drawn exactly as an agent's episode draws them (seed 0,
 the ``rbf`` agent's PHYRE preset: the draws do not depend on the kernel), and each is run in
-the real engine. The table gives, per template: the share of tasks with a solving candidate
-(the agents' ceiling), the mean number of solving candidates, and, from archived runs
-(``--runs``), the share each agent solved within 100 attempts.
+the real engine (``--split`` and ``--candidates``: another task set, e.g. a training fold,
+and other candidate settings). The table gives, per template: the share of tasks with a
+solving candidate (the agents' ceiling), the mean number of solving candidates, and, from
+archived runs (``--runs``), the share each agent solved within 100 attempts.
 
     cd benchmarks && python phyre_candidates.py --runs \
         ../docs/results/phyre/phyre-cross-{causal-pik-oracle,rbf,ssup}.jsonl.gz
@@ -18,6 +19,7 @@ the real engine. The table gives, per template: the share of tasks with a solvin
 from __future__ import annotations
 
 import argparse
+import json
 from collections import defaultdict
 
 import numpy as np
@@ -26,12 +28,13 @@ from pik_kernel.bench.phyre import PhyreProtocol, phyre_agent_config
 from pik_kernel.bench.registry import make_agent
 from pik_kernel.bench.store import read_results
 from puzzles.families.phyre import FAMILY
+from puzzles.families.phyre.tasks import first_tasks
 
 
-def candidate_solutions(task: str, seed: int) -> tuple[int, int]:
+def candidate_solutions(task: str, seed: int, candidates: dict | None = None) -> tuple[int, int]:
     r"""``(candidates, solving)``: the episode's candidate and warm-up actions, and how many
-    of them solve for real."""
-    agent = make_agent("rbf", phyre_agent_config("rbf", None))
+    of them solve for real (``candidates``: overrides of the agents' candidate settings)."""
+    agent = make_agent("rbf", phyre_agent_config("rbf", {"candidates": candidates or {}}))
     puzzle = FAMILY.load_puzzle(task)
     state = agent.begin(puzzle, seed, []).state
     actions = list(dict.fromkeys([*state.cand_actions, *state.prior_actions]))
@@ -55,9 +58,15 @@ def main() -> None:
     ap.add_argument("--tasks-per-template", type=int, default=10)
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--runs", nargs="*", default=[], help="archived PHYRE runs to compare")
+    ap.add_argument("--split", default=None, help="a split's tasks instead (e.g. "
+                    "cross:0:train), the first --tasks-per-template of each template")
+    ap.add_argument("--candidates", default="{}", help="candidate settings, JSON (e.g. "
+                    '\'{"num_candidates": 1000, "prior_candidates": 1000}\')')
     args = ap.parse_args()
-    tasks = PhyreProtocol(tasks_per_template=args.tasks_per_template).all_tasks()
-    found = {t: candidate_solutions(t, args.seed) for t in tasks}
+    tasks = (first_tasks(args.split, args.tasks_per_template) if args.split else
+             PhyreProtocol(tasks_per_template=args.tasks_per_template).all_tasks())
+    settings = json.loads(args.candidates)
+    found = {t: candidate_solutions(t, args.seed, settings) for t in tasks}
     solved = solved_tasks(args.runs)
     by_template: dict[str, list[str]] = defaultdict(list)
     for t in tasks:
