@@ -16,7 +16,10 @@ and over every tracked body (dynamic objects and the placed tool), against two b
 know more than the start: *constant position* (nothing moves) and *constant velocity* (each
 body keeps the velocity of its first true 0.1 s step). ``objects`` is the network's error over
 the dynamic objects only, ``@2 s`` its error at t = 2 s, ``obj pos`` the constant-position
-baseline over the dynamic objects only (to compare with ``objects``). The plot draws true
+baseline over the dynamic objects only (to compare with ``objects``), ``x1000 sq`` RPIN's
+metric (Qi et al. 2021, its ``PredEvaluator``): 1000 x the mean squared centre error in units
+of the scene's side, every tracked body (over our 6 s at 0.1 s, not RPIN's 10 s at 1 s). The
+plot draws true
 (solid) against predicted (dashed) tracks for a few actions.
 """
 
@@ -60,9 +63,11 @@ def level_errors(puzzle, n: int, seed: int, weights: str = "vt"):
     t = np.arange(1, STEPS)[None, :, None, None]
     const_v = truth[:, :1] + t * (truth[:, 1:2] - truth[:, :1])
     velocity = np.linalg.norm(const_v - truth[:, 1:], axis=-1)
+    side = max(puzzle.width, puzzle.height)
     return {"network": err.mean(), "objects": err[..., :D].mean(), "at2s": err[:, 19].mean(),
             "position": still.mean(), "velocity": velocity.mean(),
-            "position_objects": still[..., :D].mean()}, (actions, truth, pred)
+            "position_objects": still[..., :D].mean(),
+            "rpin": 1000 * ((err / side) ** 2).mean()}, (actions, truth, pred)
 
 
 def puzzles_and_weights(family: str, split: str, weights: str | None, per_template: int
@@ -125,7 +130,8 @@ def main() -> None:
     rows, examples = [], []
     print(f"weights: {weights}")
     print(f"{'level':<14}{'network':>9}{'objects':>9}{'@2 s':>8}{'const pos':>11}"
-          f"{'const vel':>11}{'obj pos':>9}   (box-centre L2 error, px, mean over 6 s)")
+          f"{'const vel':>11}{'obj pos':>9}{'x1000 sq':>10}   (box-centre L2 error, px, "
+          "mean over 6 s)")
     for i, name in enumerate(names):
         puzzle = fam.load_puzzle(name)
         e, ex = level_errors(puzzle, args.actions, args.seed + i, weights)
@@ -133,11 +139,12 @@ def main() -> None:
         if name in ("Catapult", "Launch_A", "SeeSaw", "Towers_A"):
             examples.append((puzzle, *ex))
         print(f"{name:<14}{e['network']:>9.1f}{e['objects']:>9.1f}{e['at2s']:>8.1f}"
-              f"{e['position']:>11.1f}{e['velocity']:>11.1f}{e['position_objects']:>9.1f}")
+              f"{e['position']:>11.1f}{e['velocity']:>11.1f}{e['position_objects']:>9.1f}"
+              f"{e['rpin']:>10.2f}")
     mean = {k: float(np.mean([r[k] for r in rows])) for k in rows[0]}
     print(f"{'mean':<14}{mean['network']:>9.1f}{mean['objects']:>9.1f}{mean['at2s']:>8.1f}"
           f"{mean['position']:>11.1f}{mean['velocity']:>11.1f}"
-          f"{mean['position_objects']:>9.1f}")
+          f"{mean['position_objects']:>9.1f}{mean['rpin']:>10.2f}")
     if args.plot and examples:
         plot(examples, args.plot)
         print(f"plot: {args.plot}")
