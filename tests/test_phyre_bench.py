@@ -203,5 +203,9 @@ def test_fold_paired_difference_is_paired_and_names_missing_labels():
     same = fold_paired_difference(better + [dict(r, agent="c") for r in better], protocol,
                                   "a", "c", draws=50)
     assert same == (0.0, 0.0, 0.0)
-    with pytest.raises(ValueError, match=r"no runs labelled \['z'\]"):
+    with pytest.raises(ValueError, match=r"no runs labelled 'z'"):
         fold_paired_difference(better, protocol, "a", "z")
+    per_fold = [dict(r, label=f"m-fold{k}") for k in (0, 1) for r in better
+                if r["puzzle"] in protocol.fold_tasks(k)]
+    assert fold_paired_difference(per_fold + worse, protocol, "m-fold{fold}", "b",
+                                  draws=300) == (d, lo, hi)

@@ -229,16 +229,24 @@ def fold_paired_difference(records: Iterable[Mapping[str, Any]], protocol: Phyre
     ``second``'s on the tasks both ran, with a percentile bootstrap interval that resamples
     each fold's tasks (the same draw for both labels: a paired comparison).
 
+    A label with ``{fold}`` (:data:`NETWORK_LABEL`'s ``"causal-pik-fold{fold}-net"``) names
+    fold ``K``'s runs by the label filled in with ``K``: a model trained for each fold.
+
     Raises:
         ValueError: a label without runs, or no fold where both have tasks.
     """
     per = _task_auccess(records, max_attempts)
-    missing = [x for x in (first, second) if x not in per]
-    if missing:
-        raise ValueError(f"no runs labelled {missing}; labels are {sorted(per)}")
-    a, b = per[first], per[second]
-    folds = [np.array([a[t] - b[t] for t in protocol.fold_tasks(k) if t in a and t in b])
-             for k in protocol.folds]
+
+    def runs(label: str, fold: int) -> dict[str, float]:
+        return per.get(label.format(fold=fold), {})
+
+    for label in (first, second):
+        if not any(runs(label, k) for k in protocol.folds):
+            raise ValueError(f"no runs labelled {label!r}; labels are {sorted(per)}")
+    folds = []
+    for k in protocol.folds:
+        a, b = runs(first, k), runs(second, k)
+        folds.append(np.array([a[t] - b[t] for t in protocol.fold_tasks(k) if t in a and t in b]))
     folds = [f for f in folds if len(f)]
     if not folds:
         raise ValueError(f"{first!r} and {second!r} share no task of the protocol")
