@@ -29,7 +29,7 @@ from pik_kernel.dynamics.scene import SceneBank, ToolShape, puzzle_scene, tool_s
 from puzzles.families import get_family
 
 __all__ = ["FAMILY_DATA", "TrainConfig", "TrainingSet", "load_training_set", "per_template",
-           "train", "validation_split"]
+           "train", "train_family", "validation_split"]
 
 FAMILY_DATA: dict[str, DataConfig] = {
     "phyre": DataConfig(actions=200, stride=6, solve_share=0.3),
