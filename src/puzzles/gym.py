@@ -45,7 +45,8 @@ rest before anything is placed, after :meth:`~PuzzleEnv.reset` and after an ille
   at ``image_scale`` pixels per world unit (Virtual Tools at the default 0.25: 150 x 150), with
   the placed tool. ``render()`` (``render_mode="rgb_array"``) returns the same picture.
 
-**Rewards and ends.** The reward is the paper's score of the attempt (:func:`puzzles.score.score`:
+**Rewards and ends.** The reward is the attempt's score by the family's objective
+(:func:`puzzles.score.score`: the paper's score on Virtual Tools, the hold objective on PHYRE;
 1 when solved, else in ``[0, 0.9]``); ``terminated`` means solved; ``truncated`` means the
 family's attempt cap (``family.max_attempts``, 10 for Virtual Tools) was reached unsolved.
 
