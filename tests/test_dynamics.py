@@ -220,6 +220,29 @@ def test_train_dynamics_command_smoke(tmp_path, monkeypatch):
     assert (tmp_path / "dynamics" / "vt" / "train-seed0" / "weights.pt").is_file()
 
 
+def test_train_dynamics_passes_the_action_mix(tmp_path, monkeypatch):
+    from typer.testing import CliRunner
+
+    from pik_kernel.bench.cli import app
+    from pik_kernel.dynamics import train
+
+    seen = {}
+
+    def fake(family, out, cache, data, **kwargs):
+        seen["data"] = data
+        raise ValueError("stop here")
+
+    monkeypatch.setattr(train, "train_family", fake)
+    monkeypatch.setenv("PIK_CACHE", str(tmp_path))
+    res = CliRunner().invoke(app, ["train-dynamics", "--family", "phyre", "--actions", "550",
+                                   "--none-share", "0.0909", "--solve-share", "0.2727"])
+    assert res.exit_code == 1 and "stop here" in res.output
+    data = seen["data"]
+    assert (round(data.actions * data.none_share), round(data.actions * data.solve_share)) \
+        == (50, 150)
+    assert data.stride == 6  # the family's default, kept
+
+
 def test_refresh_draws_fresh_candidates_before_each_later_attempt(monkeypatch):
     from pik_kernel.agents import CausalPIKAgent, CausalPIKConfig
     from pik_kernel.agents.causal_pik import BOAgent

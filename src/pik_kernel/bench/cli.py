@@ -373,6 +373,9 @@ def train_dynamics(
                                "0.3, the paper's).")] = None,
     solve_tries: Annotated[int | None, typer.Option(
         min=0, help="Extra simulations per task looking for solving actions.")] = None,
+    none_share: Annotated[float | None, typer.Option(
+        min=0.0, max=1.0, help="Share of no-action rollouts (default 0.1, the paper's).")]
+        = None,
     jobs: Annotated[int, typer.Option(help="Processes that generate data (-1 = all).")] = 2,
     threads: Annotated[int, typer.Option(min=1, help="Torch threads for training.")] = 2,
     ship: Annotated[bool, typer.Option(
@@ -391,7 +394,7 @@ def train_dynamics(
         raise _fail("--jobs must be a positive number of processes or -1 (all cores)")
     data = FAMILY_DATA.get(family, DataConfig())
     given = {"actions": actions, "stride": stride, "solve_share": solve_share,
-             "solve_tries": solve_tries}
+             "solve_tries": solve_tries, "none_share": none_share}
     data = replace(data, **{k: v for k, v in given.items() if v is not None})
     name = weights_name(family, split)
     out = out or default_cache(family) / (f"train-seed{seed}" if name == family
