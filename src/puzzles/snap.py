@@ -3,9 +3,8 @@ r"""Snapping placements onto surfaces: the nearest legal point straight above or
 A placement that overlaps an object is illegal. Instead of discarding it, a sampler can move it
 vertically to the nearest legal point: a point inside a platform or the floor ends up resting
 on its top (or hanging just under it), which is where many Virtual Tools solutions are (a
-support under a bridge, a block on a see-saw). The reference SSUP runs place tools this way:
-60 % of their placements on Bridge and 36 % on SeeSaw lie within 4 px above a surface, against
-about 1 % of uniformly random legal placements (``ssup_full.csv`` of virtual-tools-backbone).
+support under a bridge, a block on a see-saw). The reference SSUP runs place many of their
+tools this way (``docs/engine.md`` has the shares).
 
 The search is vectorised over actions with :meth:`~puzzles.puzzle.Puzzle.legal_mask`: offsets
 ``±step, ±2 step, ...`` up to ``max_shift`` are checked nearest first (up before down at equal

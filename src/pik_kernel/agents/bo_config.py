@@ -260,14 +260,14 @@ class CausalPIKConfig:
 
     @classmethod
     def paper_reading(cls, **fields: Any) -> CausalPIKConfig:
-        r"""Our reading of what the paper's loop must have done to score 65: :meth:`paper`
-        where the paper states a number (its 500 Sobol candidates with illegal ones dropped,
-        the isotropic object prior, SSUP's mental noise, the 5 best candidates simulated),
+        r"""Our reading of what the paper's loop must have done to reach its published score:
+        :meth:`paper` where the paper states a number (its 500 Sobol candidates with illegal
+        ones dropped, the isotropic object prior, SSUP's mental noise, the 5 best candidates
+        simulated),
         with the defaults' deliberation where its text is silent: every mental estimate joins
         the GP's data, the first attempt deliberates for up to 20 rounds and stops at a
         candidate that solved in all its imagined worlds, and settled rollouts stop. The
-        evidence is the ablation ladder in ``docs/results.md`` (one round per attempt cannot
-        reach 65 in this engine, whatever else is changed).
+        evidence is the ablation ladder in ``docs/results.md``.
 
         Args:
             fields: fields to change from that configuration (by their own names).

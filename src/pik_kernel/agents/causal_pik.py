@@ -25,8 +25,9 @@ Both agents share one loop (the paper's Algorithm 1); only the GP differs. The n
 
 The Causal-PIK GP is ``SingleTaskGP(X, Y, covar_module=ScaleKernel(PhysicsInformedKernel(E)))``
 with no input transform (the kernel looks only at effects). Its effect model ``E`` comes from
-the effects registry (``EffectsConfig.model``; by default the simulator in one fixed noisy
-scene, an oracle stand-in for the paper's learned predictor), cached per action row. The
+the effects registry (``EffectsConfig.model``; by default ``"learned"``, the frozen dynamics
+network of the puzzle's family, :class:`~pik_kernel.effects.network.NetworkEffects`;
+``"simulator"``, one fixed noisy scene, is the oracle), cached per action row. The
 ablation is BoTorch's ``MixedSingleTaskGP`` over the unit encoding, its categorical columns
 (the tool) given by the action space.
 

@@ -305,7 +305,7 @@ class SSUPConfig:
 
     @classmethod
     def reproduction(cls, **fields: Any) -> SSUPConfig:
-        r""":meth:`published` with three *inferred* choices that bring it closer to the
+        r""":meth:`published` with four *inferred* choices that bring it closer to the
         published runs (``docs/results.md``, "SSUP as published"):
 
         - ``prior_weights="area"``: the prior picks its object in proportion to its area;
@@ -319,16 +319,13 @@ class SSUPConfig:
           learned from and kept as a candidate; as reimplementations of the SI's algorithm
           do.
         - collision direction noise **0.1 rad** instead of ``noisifyWorld``'s default 0.2:
-          inferred from Unsupport's published first attempts, which lie over the level's
-          balls and solve 40 % of the time. At 0.2 rad every imagined world topples
-          Unsupport's stack of supports and solves it with no action at all (8 of 8 worlds,
-          2 of 8 at 0.1; no other level at 0.2, 1 of 8 on Falling_A and Falling_B at 0.1), so
-          every proposal gets the full reward and the agent acts on its first one.
+          at 0.2 rad every imagined Unsupport topples its stack of supports and solves
+          itself with no action, so every proposal gets the full reward, while the published
+          first attempts there fail most of the time.
 
-        The first three were chosen on seeds 0-9 against :meth:`published`, each option alone
-        and together, by whole episodes; the noise on seeds 0-9 by first attempts (0.2, 0.1
-        and 0.05 rad: 16, 17 and 18 of 20 levels within sampling error, 0.1 the closest
-        placements). Reported on seeds 10-109.
+        Each was chosen on seeds 0-9 and reported on others; the measurements are in
+        ``docs/results.md`` ("Unsupport solves itself in imagination" and the sections before
+        it).
 
         Args:
             fields: fields to change from that configuration (by their own names).

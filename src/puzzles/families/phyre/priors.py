@@ -28,15 +28,9 @@ What is SSUP's and what was inferred for PHYRE:
 * the radius, uniform, is inferred (SSUP has no radius; it chooses among its tools uniformly);
 * ``sigma = 21`` px is inferred, not fitted: the 50 px of the paper-loop Gaussian (about one
   object's size in Virtual Tools' 600 px scene) scaled to PHYRE's 256 px scene
-  (``50 * 256 / 600``). ``python benchmarks/phyre_ssup.py prior`` runs 25 legal samples on each
-  of 64 tasks of PHYRE's ``cross:0:train`` fold (4 per template of the fold's 16; a training
-  fold, so nothing is tuned on evaluation tasks), once each in the real engine: 3.4 % of this
-  prior's samples solve (9 of 16 templates), against 1.4 % of uniform legal actions (8 of
-  16); 15 px and 30 px gave 4.7 % and 4.8 %, a difference this sample cannot resolve (the
-  solves cluster in a few tasks), so the derived value stays. Folding the Gaussian to lie only
-  above or beside the object's centre (``y`` offset ``|N(0, sigma)|``) solved 1.5 %, no better
-  than uniform: PHYRE's solutions often put the ball beside or under a falling object, so the
-  whole Gaussian is kept. About 22 % of the object-based draws are legal;
+  (``50 * 256 / 600``); the whole Gaussian, not only above the object, since PHYRE's
+  solutions often put the ball beside or under a falling object (``docs/phyre.md``, "The
+  ball prior", measures both on a training fold);
 * after :attr:`BallObjectPrior.max_tries` object-based draws without a legal ball,
   :meth:`~BallObjectPrior.sample` draws uniformly over the action cube until one is legal
   (as :class:`~puzzles.families.vt.priors.ObjectPrior` does).
