@@ -292,3 +292,13 @@ def test_cached_network_stays_in_eval_mode_and_follows_every_cast(basic, small_w
     assert all(p is q for p, q in zip(net.parameters(), weights, strict=True))
     cache.float()
     assert all(p.dtype == torch.float32 for p in net.parameters())
+
+
+def test_the_network_refuses_body_positions():
+    from pik_kernel.effects.network import NetworkEffects
+    from pik_kernel.effects.simulator import EffectParams
+    from puzzles.families import get_family
+
+    basic = get_family("vt").load_puzzle("Basic")
+    with pytest.raises(ValueError, match="use_box_centres=False.*SimulatorEffects"):
+        NetworkEffects(basic, params=EffectParams(use_box_centres=False))

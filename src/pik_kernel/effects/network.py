@@ -157,6 +157,9 @@ class NetworkEffects(nn.Module):
         self.network = freeze_module(network)
         self.puzzle = puzzle
         self.space, self.params, self.objects = model_inputs(puzzle, space, params)
+        if not self.params.use_box_centres:
+            raise ValueError("NetworkEffects predicts box centres: EffectParams("
+                             "use_box_centres=False) needs SimulatorEffects")
         self.num_objects = len(self.objects)
         # Seconds between the network's steps: its data's (PHYRE: every 6th 1/60 s step), or
         # the puzzle's clock step (VT's weights predict every 0.1 s clock step).
