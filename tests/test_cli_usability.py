@@ -477,7 +477,7 @@ def test_run_benchmark_interrupted_is_a_keyboard_interrupt(ctrl_c_after, tmp_pat
     ("bench", ["vt", "--agent", "random", "--family", "phyre", "--levels", "00007:8"],
      "unknown level '00007:8' (did you mean '00007:008'"),
     ("bench", ["vt", "--agent", "random", "--family", "phyr"],
-     "unknown family 'phyr'; families are: vt, phyre"),
+     "unknown family 'phyr' (did you mean 'phyre'?); families are: vt, phyre"),
     ("bench", ["vt", "--agent", "causal-pik", "--config", '{"deliberation": {"num_topp": 3}}'],
      "num_topp (did you mean 'num_top'?) of CausalPIKAgent.deliberation (DeliberationConfig); "
      "fields are: act_on_imagined"),
@@ -487,14 +487,12 @@ def test_run_benchmark_interrupted_is_a_keyboard_interrupt(ctrl_c_after, tmp_pat
      "deliberaton (did you mean 'deliberation'?)"),
     ("puzzles", ["show", "basc"], "(did you mean 'Basic'?)"),
     ("puzzles", ["show", "phyre:00007:8"], "(did you mean 'phyre:00007:008'"),
-    ("puzzles", ["list", "--family", "phyr"], "unknown family 'phyr'"),
+    ("puzzles", ["list", "--family", "phyr"], "unknown family 'phyr' (did you mean 'phyre'?)"),
 ])
 def test_did_you_mean(app_name, args, says):
     app = bench_app if app_name == "bench" else puzzles_app
     line = one_error_line(runner.invoke(app, args))
     assert says in line
-    if "family 'phyr'" in says:
-        assert line.endswith("(did you mean 'phyre'?)")
 
 
 @settings(max_examples=60, deadline=None)

@@ -51,7 +51,7 @@ from puzzles.paths import OutputPathError, check_output_file
 from puzzles.puzzle import Puzzle
 from puzzles.rollout import SOLVED
 from puzzles.spec import ANY, MAX_COORDINATE, PuzzleFormatError, PuzzleSpec, within_bounds
-from puzzles.suggest import close_names, did_you_mean, suggestion
+from puzzles.suggest import close_names, suggestion
 
 EXIT_ERROR = 1
 EXIT_USAGE = 2  # as click exits on a malformed command line
@@ -251,8 +251,7 @@ def list_cmd(
     try:
         family = get_family(family_name)
     except ValueError as err:
-        hint = "" if family_name in FAMILIES else did_you_mean(family_name, FAMILIES)
-        raise _fail(f"{err}{hint}") from None
+        raise _fail(str(err)) from None
     title, names = _list_names(family, set_name, split)
     if template is not None:
         template = _template_filter(family, template)

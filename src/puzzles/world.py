@@ -286,6 +286,7 @@ class Simulation:
         return _checked_body(self.spec.name, name, mass, moment)
 
     def _add_object(self, obj) -> Entity:
+        r"""Add an object of a kind without a recipe (goals, segments, compounds, ...)."""
         if obj.kind == "goal":
             sensor = _sensor(self._static, obj.vertices, obj.name, COLTYPE_SENSOR)
             self.space.add(sensor)
@@ -326,23 +327,19 @@ class Simulation:
         _check_mass(self.spec.name, obj.name, mass, moment)  # Chipmunk would abort on them
         return local, mass, moment, (cx, cy), friction, elasticity
 
-    def _make_poly(self, name: str, recipe: tuple, coltype: int = COLTYPE_SOLID) -> Entity:
+    def _make_poly(self, name: str, recipe: tuple) -> Entity:
         verts, mass, moment, centre, friction, elasticity = recipe
         if mass is None:
             shape = _shape_common(pm.Poly(self._static, verts, radius=self._poly_radius), name,
-                                  friction, elasticity, coltype)
+                                  friction, elasticity)
             self.space.add(shape)
             return Entity(name, "poly", None, [shape])
         body = pm.Body(mass, moment)
         shape = _shape_common(pm.Poly(body, verts, radius=self._poly_radius), name, friction,
-                              elasticity, coltype)
+                              elasticity)
         _cp.cpBodySetPosition(body._body, centre)  # what pymunk's position setter calls
         self.space.add(body, shape)
         return Entity(name, "poly", body, [shape])
-
-    def _add_poly(self, obj, density, friction, elasticity, coltype=COLTYPE_SOLID) -> Entity:
-        return self._make_poly(obj.name, self._poly_recipe(obj, density, friction, elasticity),
-                               coltype)
 
     def _ball_recipe(self, obj, density, friction, elasticity) -> tuple:
         r"""``(radius, centre, mass, moment, friction, elasticity)``, ``None`` for mass and
@@ -367,9 +364,6 @@ class Simulation:
         _cp.cpBodySetPosition(body._body, centre)  # what pymunk's position setter calls
         self.space.add(body, shape)
         return Entity(name, "ball", body, [shape])
-
-    def _add_ball(self, obj, density, friction, elasticity) -> Entity:
-        return self._make_ball(obj.name, self._ball_recipe(obj, density, friction, elasticity))
 
     def _add_segment(self, obj, density, friction, elasticity) -> Entity:
         r = obj.width / 2

@@ -49,15 +49,12 @@ def get_family(family: str | Family = DEFAULT_FAMILY) -> Family:
     Raises:
         BenchmarkError: unknown family, or one that cannot be imported.
     """
-    from puzzles.families import FAMILIES
     from puzzles.families import get_family as registered
 
     try:
         return registered(family)
     except ValueError as err:
-        hint = did_you_mean(family, FAMILIES) if isinstance(family, str) and \
-            family not in FAMILIES and ":" not in family else ""
-        raise BenchmarkError(f"{err}{hint}") from None
+        raise BenchmarkError(str(err)) from None
 
 
 def family_max_attempts(family: str | Family = DEFAULT_FAMILY) -> int:

@@ -50,12 +50,12 @@ def shipped_names() -> list[str]:
     return sorted(p.name[len("dynamics-"):-len(".pt")] for p in data.glob("dynamics-*.pt"))
 
 
-def weights_for(puzzle: Any, fold: int | str | None = None) -> str:
+def weights_for(puzzle: Any, fold: int | str | None = None, family: Any = None) -> str:
     r"""The shipped weights name for ``puzzle``: its family's network trained on the split
     the family names for it (:meth:`~puzzles.families.base.Family.model_split`). On Virtual
     Tools that is ``"vt"``; on PHYRE, the network of fold ``fold``, by default of the first
     cross-template fold whose test set holds the task (``"phyre-cross-7"`` for
-    ``00007:008``).
+    ``00007:008``). ``family`` (a name or a family) stands for the puzzle's own.
 
     A family that ships no network of its own (a user's) gets Virtual Tools' network, the
     one trained on the most varied scenes.
@@ -66,9 +66,11 @@ def weights_for(puzzle: Any, fold: int | str | None = None) -> str:
     """
     from puzzles.families import DEFAULT_FAMILY, get_family
 
-    family = getattr(puzzle, "family", None) or get_family(DEFAULT_FAMILY)
-    name = weights_name(family.model_family, family.model_split(puzzle.name, fold))
-    if not any(n.split("-")[0] == family.model_family for n in shipped_names()):
+    fam = get_family(family if family is not None else
+                     getattr(puzzle, "family", None) or DEFAULT_FAMILY)
+    own = fam.model_family
+    name = weights_name(own, fam.model_split(puzzle.name, fold))
+    if not any(n == own or n.startswith(f"{own}-") for n in shipped_names()):
         return "vt"
     return name
 

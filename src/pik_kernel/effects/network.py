@@ -25,7 +25,7 @@ from torch import Tensor, nn
 from pik_kernel.action_space import TensorActionSpace
 from pik_kernel.dynamics.network import UNIT, DynamicsNetwork
 from pik_kernel.dynamics.scene import SceneBank, ToolShape, puzzle_scene, tool_shape
-from pik_kernel.dynamics.weights import load_network, weights_for, weights_name
+from pik_kernel.dynamics.weights import load_network, weights_for
 from pik_kernel.effects.protocol import freeze_module
 from pik_kernel.effects.simulator import (
     EffectParams,
@@ -354,12 +354,10 @@ class NetworkEffects(nn.Module):
             >>> task = get_family("phyre").load_puzzle("00007:008")
             >>> effects = NetworkEffects.pretrained("phyre", task, fold=9)
         """
-        from puzzles.families import FAMILIES, get_family
+        from puzzles.families import FAMILIES
 
         if family not in FAMILIES:  # a shipped weights name ("phyre-cross-0") or a path
             if fold is not None:
                 raise ValueError(f"fold={fold!r} needs a family name, got weights {family!r}")
             return cls(puzzle, weights=family, **kwargs)
-        split = get_family(family).model_split(puzzle.name, fold)
-        return cls(puzzle, weights=weights_name(get_family(family).model_family, split),
-                   **kwargs)
+        return cls(puzzle, weights=weights_for(puzzle, fold, family), **kwargs)

@@ -22,6 +22,7 @@ import importlib
 
 from puzzles.families.base import Family, UnknownPuzzleError
 from puzzles.puzzle import Puzzle
+from puzzles.suggest import did_you_mean
 
 __all__ = ["DEFAULT_FAMILY", "FAMILIES", "Family", "UnknownPuzzleError", "get_family",
            "load_puzzle", "register_family", "split_name"]
@@ -76,7 +77,8 @@ def get_family(name: str | Family) -> Family:
         return _import(name)
     entry = FAMILIES.get(name)
     if entry is None:
-        raise ValueError(f"unknown family {name!r}; families are: {', '.join(FAMILIES)}")
+        raise ValueError(f"unknown family {name!r}{did_you_mean(name, FAMILIES)}; families "
+                         f"are: {', '.join(FAMILIES)}")
     if isinstance(entry, str):
         entry = FAMILIES[name] = _import(entry)
     return entry
