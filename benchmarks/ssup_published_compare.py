@@ -21,7 +21,7 @@ import numpy as np
 
 from pik_kernel.auccess import auccess, reference_attempts, run_scores
 from pik_kernel.bench import read_results
-from pik_kernel.bench.summary import _attempts_to_solve as attempts_to_solve
+from pik_kernel.bench.store import attempts_to_solve
 from pik_kernel.bench.summary import bootstrap_ci
 from puzzles.families.vt.library import ORIGINAL_LEVELS
 

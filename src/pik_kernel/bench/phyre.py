@@ -25,7 +25,8 @@ from typing import Any
 import numpy as np
 
 from pik_kernel.auccess import auccess
-from pik_kernel.bench.summary import _attempts_to_solve, _dedupe
+from pik_kernel.bench.store import attempts_to_solve
+from pik_kernel.bench.summary import _dedupe
 from puzzles.families.phyre import tasks
 
 __all__ = ["BO_AGENTS", "NETWORK_LABEL", "PHYRE_NOISE", "PRESETS", "PUBLISHED", "SSUP_PHYRE",
@@ -187,14 +188,10 @@ def fold_auccess(records: Iterable[Mapping[str, Any]], protocol: PhyreProtocol,
     ``{fold}`` (``{"causal-pik, per-fold network": "causal-pik-fold{fold}-net"}``): fold ``K``
     of that row is the runs labelled with the pattern at ``K`` (an agent whose model was
     trained for that fold alone), and those labels get no rows of their own."""
-    solves: dict[str, dict[str, list[int | None]]] = defaultdict(lambda: defaultdict(list))
-    for r in _dedupe(records):
-        n = _attempts_to_solve(r)
-        label = r.get("label") or r["agent"]
-        solves[label][r["puzzle"]].append(n if n is not None and n <= max_attempts else None)
-    def fold_score(by_task: Mapping[str, list], fold: int) -> float | None:
-        scores = [auccess(by_task[t], max_attempts) for t in protocol.fold_tasks(fold)
-                  if t in by_task]
+    solves = _task_auccess(records, max_attempts)
+
+    def fold_score(by_task: Mapping[str, float], fold: int) -> float | None:
+        scores = [by_task[t] for t in protocol.fold_tasks(fold) if t in by_task]
         return float(np.mean(scores)) if scores else None
 
     patterns = dict(per_fold or {})
@@ -214,7 +211,7 @@ def _task_auccess(records: Iterable[Mapping[str, Any]],
     r"""``{label: {task: AUCCESS over its runs}}``, reading the first ``max_attempts``."""
     solves: dict[str, dict[str, list[int | None]]] = defaultdict(lambda: defaultdict(list))
     for r in _dedupe(records):
-        n = _attempts_to_solve(r)
+        n = attempts_to_solve(r)
         solves[r.get("label") or r["agent"]][r["puzzle"]].append(
             n if n is not None and n <= max_attempts else None)
     return {label: {t: auccess(v, max_attempts) for t, v in by_task.items()}

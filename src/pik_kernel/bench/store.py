@@ -141,10 +141,21 @@ def _pandas():
     return pandas
 
 
+def attempts_to_solve(record: Mapping[str, Any]) -> int | None:
+    r"""The attempt (1-based) at which a record's run solved, ``None`` if it did not: the
+    record's ``attempts_to_solve``, or for records without it the first solved attempt."""
+    if "attempts_to_solve" in record:
+        return record["attempts_to_solve"]
+    for i, a in enumerate(record.get("attempts", []), 1):
+        if a.get("solved"):
+            return i
+    return None
+
+
 def _frame_row(record: Mapping[str, Any]) -> dict[str, Any]:
     attempts = record.get("attempts") or []
     max_attempts = int(record.get("max_attempts") or DEFAULT_MAX_ATTEMPTS)
-    solved_at = record.get("attempts_to_solve")
+    solved_at = attempts_to_solve(record)
     return {
         "label": str(record.get("label") or record["agent"]),
         "agent": record.get("agent"),

@@ -24,7 +24,7 @@ from pik_kernel.bench.levels import (
     level_order,
     published_auccess,
 )
-from pik_kernel.bench.store import record_key
+from pik_kernel.bench.store import attempts_to_solve, record_key
 
 
 @dataclass
@@ -181,15 +181,6 @@ class Summary:
         return to_markdown(self)
 
 
-def _attempts_to_solve(record: Mapping[str, Any]) -> int | None:
-    if "attempts_to_solve" in record:
-        return record["attempts_to_solve"]
-    for i, a in enumerate(record.get("attempts", []), 1):
-        if a.get("solved"):
-            return i
-    return None
-
-
 def _dedupe(results: Iterable[Mapping[str, Any]]) -> list[Mapping[str, Any]]:
     seen: set[tuple[str, str, int]] = set()
     out, dups = [], 0
@@ -262,7 +253,7 @@ def summarise(results: Iterable[Mapping[str, Any]], max_attempts: int = DEFAULT_
             rs = groups[a].get(lvl)
             if not rs:
                 continue
-            ats = [_attempts_to_solve(r) for r in rs]
+            ats = [attempts_to_solve(r) for r in rs]
             curve = success_curve(ats, max_attempts)
             stats[lvl] = LevelStats(len(rs), auccess(ats, max_attempts), float(curve[-1]), curve,
                                     run_scores(ats, max_attempts))
