@@ -33,8 +33,8 @@ LEVELS = ("Basic", "Catapult", "Towers_A", "Unbox", "Launch_B")
 WORKLOADS = {
     "rollouts": """
 import time, numpy as np
-from puzzles.library import load_puzzle
-from pik_kernel.priors import uniform_legal
+from puzzles.families.vt.library import load_puzzle
+from puzzles.families.vt.priors import uniform_legal
 puzzles = [load_puzzle(n) for n in {levels}]
 acts = [[uniform_legal(p, np.random.default_rng(i)) for i in range(12)] for p in puzzles]
 t = time.perf_counter()
@@ -46,7 +46,7 @@ print(time.perf_counter() - t)
 """,
     "legality": """
 import time, numpy as np
-from puzzles.library import load_puzzle
+from puzzles.families.vt.library import load_puzzle
 puzzles = [load_puzzle(n) for n in {levels}]
 rng = np.random.default_rng(0)
 acts = [[(p.tool_names[i % 3], float(x), float(y)) for i, (x, y) in
@@ -61,9 +61,9 @@ print(time.perf_counter() - t)
     "mental": """
 import time, numpy as np
 from dataclasses import replace
-from puzzles.library import load_puzzle
+from puzzles.families.vt.library import load_puzzle
 from puzzles.noise import MentalSimulator, NoiseParams
-from pik_kernel.priors import uniform_legal
+from puzzles.families.vt.priors import uniform_legal
 from puzzles.rollout import SettleRule
 puzzles = [load_puzzle(n) for n in {levels}]
 noise = replace(NoiseParams(), position_static=2.5, position_moving=2.5)
@@ -79,7 +79,7 @@ print(time.perf_counter() - t)
     "decisions": """
 import warnings
 warnings.simplefilter("ignore")
-from puzzles.library import load_puzzle
+from puzzles.families.vt.library import load_puzzle
 from pik_kernel.agents import CausalPIKAgent, RBFBOAgent, SSUPAgent
 total = 0.0
 for level in ("Basic", "Catapult", "Unbox"):
@@ -91,7 +91,7 @@ print(total)
     "causal-pik": """
 import warnings
 warnings.simplefilter("ignore")
-from puzzles.library import load_puzzle
+from puzzles.families.vt.library import load_puzzle
 from pik_kernel.agents import CausalPIKAgent
 total = 0.0
 for level in ("Basic", "Catapult", "Unbox", "Launch_B"):

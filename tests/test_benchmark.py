@@ -629,23 +629,6 @@ def test_zero_jobs_is_a_one_line_error(fake, tmp_path):
     assert not out.exists()
 
 
-@pytest.mark.parametrize("old, new", [("pik_kernel.benchmark", "pik_kernel.bench"),
-                                      ("pik_kernel.cli", "pik_kernel.bench.cli"),
-                                      ("pik_kernel.plots", "pik_kernel.bench.plots")])
-def test_old_import_paths_are_deprecated_aliases(old, new):
-    import importlib
-
-    sys.modules.pop(old, None)
-    with pytest.warns(DeprecationWarning, match=f"{old} is deprecated"):
-        module = importlib.import_module(old)
-    assert module is importlib.import_module(new)
-    if old == "pik_kernel.benchmark":
-        for name in ("run_benchmark", "read_results", "summarise", "make_agent", "AGENTS",
-                     "BenchmarkError", "ResultsFileWarning", "Summary", "resolve_levels",
-                     "agent_factory", "build_agent", "RECORD_FORMAT"):
-            assert hasattr(module, name), name
-
-
 def test_manifest_matches_the_archives(archives):
     import shlex
 

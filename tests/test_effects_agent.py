@@ -2,9 +2,6 @@
 
 from __future__ import annotations
 
-import importlib
-import sys
-
 import numpy as np
 import pytest
 import torch
@@ -268,13 +265,6 @@ def test_spin_effects_through_the_kernel(basic):
     assert K.shape == (len(X), len(X)) and torch.isfinite(K).all()
     torch.testing.assert_close(torch.diagonal(K), K.new_full((len(X),), K.max().item()))
     assert torch.linalg.eigvalsh(K.detach()).min() > -1e-8  # still PSD with s = 3
-
-
-def test_effects_protocol_is_a_deprecated_alias(monkeypatch):
-    monkeypatch.delitem(sys.modules, "pik_kernel.effects_protocol", raising=False)
-    with pytest.warns(DeprecationWarning, match="pik_kernel.effects_protocol is deprecated"):
-        old = importlib.import_module("pik_kernel.effects_protocol")
-    assert old.CachedEffects is CachedEffects and old.EffectModel is EffectModel
 
 
 def test_noisy_simulator_effects_are_deterministic(basic):

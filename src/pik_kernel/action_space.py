@@ -121,13 +121,3 @@ class TensorActionSpace:
         return actions, self.encode(actions)
 
 
-
-def __getattr__(name: str) -> Any:
-    if name in ("ActionSpace", "VTActionSpace"):  # the adapter's names before the redesign
-        import warnings
-
-        warnings.warn(f"pik_kernel.action_space.{name} is deprecated; use TensorActionSpace "
-                      "(and puzzles.actions.ActionSpace for the numpy space)",
-                      DeprecationWarning, stacklevel=2)
-        return TensorActionSpace
-    raise AttributeError(f"module 'pik_kernel.action_space' has no attribute {name!r}")

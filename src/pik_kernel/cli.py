@@ -1,5 +1,0 @@
-"""Deprecated alias of :mod:`pik_kernel.bench.cli` (kept for one release)."""
-
-from puzzles._deprecated import alias_module
-
-alias_module(__name__, "pik_kernel.bench.cli")

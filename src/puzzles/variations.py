@@ -1,5 +1,0 @@
-"""Deprecated alias of :mod:`puzzles.families.vt.variations` (kept for one release)."""
-
-from puzzles._deprecated import alias_module
-
-alias_module(__name__, "puzzles.families.vt.variations")
