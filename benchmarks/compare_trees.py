@@ -34,7 +34,7 @@ WORKLOADS = {
     "rollouts": """
 import time, numpy as np
 from puzzles.families.vt.library import load_puzzle
-from puzzles.families.vt.priors import uniform_legal
+from puzzles.priors import uniform_legal
 puzzles = [load_puzzle(n) for n in {levels}]
 acts = [[uniform_legal(p, np.random.default_rng(i)) for i in range(12)] for p in puzzles]
 t = time.perf_counter()
@@ -63,7 +63,7 @@ import time, numpy as np
 from dataclasses import replace
 from puzzles.families.vt.library import load_puzzle
 from puzzles.noise import MentalSimulator, NoiseParams
-from puzzles.families.vt.priors import uniform_legal
+from puzzles.priors import uniform_legal
 from puzzles.rollout import SettleRule
 puzzles = [load_puzzle(n) for n in {levels}]
 noise = replace(NoiseParams(), position_static=2.5, position_moving=2.5)

@@ -20,7 +20,7 @@ import numpy as np
 import puzzles.puzzle as puzzle_module
 from pik_kernel.agents.mental import MentalConfig
 from puzzles.families.vt.library import load_puzzle
-from puzzles.families.vt.priors import ObjectPrior
+from puzzles.priors import ObjectPrior
 from puzzles.rollout import prefer_compiled_loop
 
 LEVELS = ["Basic", "Catapult", "Unbox", "Launch_B", "Bridge", "Chaining", "Falling_A", "Table_A"]

@@ -7,8 +7,6 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
-from hypothesis import strategies as st
 
 from pik_kernel.agents.base import Agent, Episode
 from pik_kernel.agents.random_agent import RandomAgent
@@ -22,8 +20,8 @@ from pik_kernel.agents.ssup import (
 from pik_kernel.auccess import auccess
 from puzzles import Action
 from puzzles.families.vt.library import load_puzzle
-from puzzles.families.vt.priors import ObjectPrior, object_areas, uniform_legal
 from puzzles.noise import NoiseParams
+from puzzles.priors import ObjectPrior, object_areas, uniform_legal
 
 SEEDS = (0, 1, 2)
 
@@ -320,25 +318,9 @@ def test_keep_choice_reaches_narrow_regions_as_often_as_it_draws_them():
     assert a.sample(bridge, np.random.default_rng(4), tool="obj2").tool == "obj2"
 
 
-@settings(max_examples=40, deadline=None)
-@given(st.floats(1.0, 300.0), st.integers(0, 2**32 - 1))
-def test_reach_keeps_draws_near_the_objects_edge(reach, seed):
-    prevention = load_puzzle("Prevention_A")
-    prior = ObjectPrior(mode="above-below", reach=reach)
-    box = prior.boxes(prevention)
-    pick = np.zeros(4000, dtype=int)
-    below = np.arange(4000) % 2 == 0
-    y = prior._points(prevention, ["obj1"] * 4000, np.random.default_rng(seed), pick, below)[:, 1]
-    gap = np.where(below, box[0, 1] - y, y - box[0, 3])
-    assert (gap >= 0).all()
-    assert np.sqrt(np.mean(gap**2)) == pytest.approx(reach, rel=0.1)  # a half-normal's rms
-
-
 @pytest.mark.parametrize("kwargs,field", [({"mode": "uniform"}, "mode"), ({"sigma": 0}, "sigma"),
                                           ({"max_tries": -1}, "max_tries"),
-                                          ({"weights": "mass"}, "weights"),
-                                          ({"reach": 0.0}, "reach"),
-                                          ({"reach": math.inf}, "reach")])
+                                          ({"weights": "mass"}, "weights")])
 def test_bad_prior_raises(kwargs, field):
     with pytest.raises(ValueError, match=f"ObjectPrior.{field}"):
         ObjectPrior(**kwargs)

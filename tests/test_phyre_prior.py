@@ -10,7 +10,7 @@ from puzzles.actions import UniformPrior
 from puzzles.families import get_family
 from puzzles.families.phyre import BallAction
 from puzzles.families.phyre.priors import BallObjectPrior
-from puzzles.families.vt.priors import ObjectPrior
+from puzzles.priors import ObjectPrior
 
 TASKS = ("00000:000", "00018:007")  # two balls on the floor; two jars (compounds) and balls
 
@@ -45,9 +45,11 @@ def test_fits_the_ball_space_only(phyre, basic):
     assert UniformPrior().fits(phyre[TASKS[0]].action_space)
 
 
-def test_the_ball_space_offers_it_and_others_stay_uniform(phyre, basic):
+def test_each_space_offers_the_prior_that_fits_it(phyre, basic):
     assert isinstance(phyre[TASKS[0]].action_space.default_prior(), BallObjectPrior)
-    assert isinstance(basic.action_space.default_prior(), UniformPrior)
+    assert phyre[TASKS[0]].action_space.default_prior(sigma=15.0) == BallObjectPrior(15.0)
+    assert basic.action_space.default_prior(mode="extent") == ObjectPrior(mode="extent")
+    assert ObjectPrior().fits(basic.action_space)
     assert np.array_equal(basic.action_space.pixel_size(), [1.0, 1.0])
     assert np.allclose(phyre[TASKS[0]].action_space.pixel_size(), [1 / 255, 1 / 255, 1 / 30])
 

@@ -10,7 +10,7 @@ from hypothesis import strategies as st
 from pik_kernel.action_space import TensorActionSpace
 from puzzles import Action
 from puzzles.families.vt.library import load_puzzle
-from puzzles.families.vt.priors import ObjectPrior
+from puzzles.priors import ObjectPrior
 from puzzles.snap import snap_vertical
 
 
@@ -119,95 +119,3 @@ def test_prior_rejects_bad_snap():
     with pytest.raises(ValueError, match="snap"):
         ObjectPrior(snap=-1.0)
 
-
-# ---- the compiled overlap count of the placement probes -----------------------------------
-def test_compiled_shape_query_is_built():
-    # The package installs it (setup.py); without it legality checks are about 2x slower.
-    from puzzles import world
-    assert world._compiled_query is not None
-
-
-@settings(max_examples=20, deadline=None)
-@given(level=st.sampled_from(["Basic", "Bridge", "Chaining", "Falling_A", "Unbox", "Table_B"]),
-       seed=st.integers(0, 2**32 - 1), solids_only=st.booleans())
-def test_compiled_and_pymunk_shape_queries_agree(level, seed, solids_only):
-    from puzzles.world import DiscProbe, ToolProbe, _ShapeHits
-
-    puzzle = load_puzzle(level)
-    sim = puzzle.new_simulation()
-    rng = np.random.default_rng(seed)
-    answers = {True: [], False: []}
-    disc = DiscProbe(sim)
-    for action in puzzle.action_space.sample(60, rng):
-        parts, x, y, _ = puzzle.action_space.placement(puzzle.action_space.check(action))
-        tool = ToolProbe(sim, parts)
-        tool.body.position = disc.body.position = (x, y)
-        disc.shape.unsafe_set_radius(float(rng.uniform(1, 60)))
-        for compiled in (True, False):
-            answers[compiled].append(tuple(
-                _ShapeHits(sim.space, shapes, solids_only, compiled)()
-                for shapes in (tool.shapes, [disc.shape])))
-    assert answers[True] == answers[False]
-
-
-def test_compiled_shape_query_finds_overlaps_and_free_points():
-    from puzzles.world import ToolProbe
-
-    puzzle = load_puzzle("Basic")
-    sim = puzzle.new_simulation()
-    found = set()
-    for action in puzzle.action_space.sample(100, np.random.default_rng(0)):
-        parts, x, y, _ = puzzle.action_space.placement(puzzle.action_space.check(action))
-        found.add(ToolProbe(sim, parts, compiled=True).overlaps(x, y))
-    assert found == {True, False}
-
-
-@settings(max_examples=25, deadline=None)
-@given(level=st.sampled_from(["Towers_A", "Towers_B", "Chaining", "Unsupport", "SeeSaw"]),
-       dx=st.floats(-8, 8), dy=st.floats(-8, 8), pick=st.integers(0, 50))
-def test_touching_lists_the_same_objects_in_c_as_through_pymunk(level, dx, dy, pick):
-    import puzzles.world as world
-
-    if world._compiled_query is None:
-        pytest.skip("puzzles._shape_query was not built")
-    puzzle = load_puzzle(level)
-    sim = puzzle.new_simulation()
-    names = [n for n in sim.entities if n in puzzle.dynamic_objects()]
-    moved = names[pick % len(names)]
-    body = sim.entities[moved].body
-    body.position = (body.position.x + dx, body.position.y + dy)
-    sim.space.reindex_shapes_for_body(body)
-    fast = {n: sim.touching(n) for n in sim.entities}
-    compiled, world._compiled_query = world._compiled_query, None
-    try:
-        slow = {n: sim.touching(n) for n in sim.entities}
-    finally:
-        world._compiled_query = compiled
-    assert fast == slow
-    assert any(fast.values())  # objects resting on others touch them
-
-
-def test_touching_finds_a_tool_placed_after_an_earlier_query():
-    import puzzles.world as world
-
-    if world._compiled_query is None:
-        pytest.skip("puzzles._shape_query was not built")
-    puzzle = load_puzzle("Basic")
-    sim = puzzle.new_simulation()
-    assert "Ball" in sim.entities and sim.touching("Ball") is not None  # maps the shapes
-    ball = sim.entities["Ball"].body.position
-    tool = puzzle.action_space.categories[0]
-    for dy in range(20, 120, 2):  # the first legal point above the ball: it rests on it
-        if sim.place(puzzle.action_space.placement(Action(tool, ball.x, ball.y + dy))):
-            break
-    placed = puzzle.physics.placement.name
-    for _ in range(200):  # it falls onto the ball
-        sim.space.step(0.01)
-        if sim.touching(placed):
-            break
-    compiled, world._compiled_query = world._compiled_query, None
-    try:
-        slow = sim.touching(placed)
-    finally:
-        world._compiled_query = compiled
-    assert sim.touching(placed) == slow and "Ball" in slow

@@ -12,30 +12,38 @@ An :class:`ActionSpace` is the one place that knows what an action of a puzzle i
 * which actions are legal (:meth:`legal_mask`, exact :meth:`is_legal`) and how an illegal one
   may move to a legal one nearby (:meth:`snap`);
 * what the world places for an action (:meth:`placement`) and how an action is stored in a
-  result record (:meth:`to_record`, :meth:`from_record`).
+  result record (:meth:`to_record`, :meth:`from_record`);
+* which prior samples it (:meth:`default_prior`), and how an action is spelled on a command line
+  (:meth:`describe`, :meth:`parse`).
 
 :class:`ToolPlacementSpace` is the space of puzzles whose spec lists tools (the project's
 format): an action is an :class:`Action` ``(tool, x, y)``, encoded as
-``[x / width, y / height, tool_index]``, and an illegal placement may snap vertically onto the
-nearest surface (:func:`puzzles.snap.snap_vertical`). A family may subclass it or define a space
+``[x / width, y / height, tool_index]``, an illegal placement may snap vertically onto the
+nearest surface (:func:`puzzles.snap.snap_vertical`), and its prior is SSUP's object prior
+(:class:`puzzles.priors.ObjectPrior`). A family may subclass it or define a space
 of its own (a ball of chosen position and radius).
 """
 
 from __future__ import annotations
 
+import math
+import re
 from abc import ABC, abstractmethod
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from dataclasses import asdict, dataclass
 from typing import TYPE_CHECKING, Any, NamedTuple
 
 import numpy as np
+
+from puzzles.priors import ObjectPrior
+from puzzles.snap import snap_vertical
 
 if TYPE_CHECKING:
     from puzzles.puzzle import Puzzle
     from puzzles.spec import PuzzleSpec
 
 __all__ = ["Action", "ActionError", "ActionSpace", "Placement", "ToolPlacementSpace",
-           "UniformPrior", "screened_batch"]
+           "UniformPrior", "parse_values"]
 
 
 class ActionError(ValueError):
@@ -171,12 +179,21 @@ class ActionSpace(ABC):
         return None
 
     # ---- what agents may assume -------------------------------------------------------------
-    def default_prior(self) -> Any:
-        r"""The action prior an agent falls back on when its own cannot sample this space
-        (its ``fits`` is False): here :class:`UniformPrior`; a family's space may return an
-        object prior of its own (PHYRE's ball space:
-        :class:`~puzzles.families.phyre.priors.BallObjectPrior`)."""
-        return UniformPrior()
+    def default_prior(self, **settings: Any) -> Any:
+        r"""The action prior of this space, the one an agent falls back on when its own cannot
+        sample the space (its ``fits`` is False): here :class:`UniformPrior`. A space that
+        knows where useful actions lie returns a prior of its own (tool placements:
+        :class:`~puzzles.priors.ObjectPrior`; PHYRE's ball:
+        :class:`~puzzles.families.phyre.priors.BallObjectPrior`).
+
+        Args:
+            settings: fields of the prior's class over its defaults (none for
+                :class:`UniformPrior`).
+
+        Raises:
+            TypeError: a setting the prior does not have.
+        """
+        return UniformPrior(**settings)
 
     def pixel_size(self) -> np.ndarray:
         r"""One pixel of the scene in the units of each continuous value (length ``c``): how
@@ -215,6 +232,38 @@ class ActionSpace(ABC):
         mask = self.legal_mask(actions)
         return [a if ok else None for a, ok in zip(actions, mask, strict=True)]
 
+    # ---- the command line -------------------------------------------------------------------
+    def describe(self) -> dict[str, Any]:
+        r"""What an action of this space is, as plain data for a command line's help and errors.
+
+        Returns:
+            ``form``: one line saying how :meth:`parse` takes an action (with an example);
+            ``columns``: the continuous values, each ``{"name", "lower", "upper"}`` in the
+            world's units; ``categories``: the category names (``[None]``: none).
+        """
+        return {"form": f"{self.dim} values separated by commas",
+                "columns": self._columns([f"v{i}" for i in range(len(self.lower))]),
+                "categories": list(self.categories)}
+
+    def _columns(self, names: Sequence[str]) -> list[dict[str, Any]]:
+        """``describe``'s columns: each continuous value's name and bounds."""
+        return [{"name": n, "lower": float(lo), "upper": float(hi)}
+                for n, lo, hi in zip(names, self.lower, self.upper, strict=True)]
+
+    def parse(self, text: str) -> Any:
+        r"""The action typed as ``text``: values separated by commas or spaces (numbers, and
+        words such as a tool's name), checked by :meth:`check`.
+
+        Raises:
+            ActionError: no values, a non-finite number, or values that are not an action of
+                this space (one line naming the value).
+        """
+        try:
+            values = parse_values(text)
+        except ValueError as err:
+            raise ActionError(str(err)) from None
+        return self.check(values)
+
     # ---- records ----------------------------------------------------------------------------
     def to_record(self, action: Any) -> dict:
         r"""The action as plain JSON data (a dataclass action: its fields)."""
@@ -225,18 +274,26 @@ class ActionSpace(ABC):
         return self.check(record)
 
 
-def screened_batch(draw: Callable[[int], list], n: int, max_draws: int | None = None) -> list:
-    r"""Up to ``n`` actions from rounds of ``draw(m)``, which draws ``m`` and returns those
-    that pass its screen: ``2 (n - found)`` (at least 16) per round, at most ``max_draws``
-    (default ``20 n``) in all, so fewer than ``n`` come back when the screen rarely passes."""
-    max_draws = 20 * n if max_draws is None else max_draws
-    out: list = []
-    drawn = 0
-    while len(out) < n and drawn < max_draws:
-        m = min(max(2 * (n - len(out)), 16), max_draws - drawn)
-        drawn += m
-        out += draw(m)[:n - len(out)]
-    return out
+def parse_values(text: str) -> tuple:
+    r"""``"0.5, 0.8 0.3"`` as ``(0.5, 0.8, 0.3)``: values separated by commas or spaces, numbers
+    as floats and the rest as words.
+
+    Raises:
+        ValueError: no values, or a number that is not finite (named).
+    """
+    values: list[float | str] = []
+    for item in (t for t in re.split(r"[,\s]+", text.strip()) if t):
+        try:
+            number = float(item)
+        except ValueError:
+            values.append(item)
+            continue
+        if not math.isfinite(number):
+            raise ValueError(f"{item!r} is not a finite number")
+        values.append(number)
+    if not values:
+        raise ValueError("no values")
+    return tuple(values)
 
 
 def _batch_sizes(total: int, first: int = 4, largest: int = 64):
@@ -330,9 +387,18 @@ class ToolPlacementSpace(ActionSpace):
     def snap(self, actions: Sequence[Any], max_shift: float) -> list[Action | None]:
         r"""Illegal placements move up to ``max_shift`` px up or down onto the nearest surface
         (:func:`puzzles.snap.snap_vertical`; 0 drops them)."""
-        from puzzles.snap import snap_vertical  # snap builds on this module's Action
-
         return snap_vertical(self.puzzle, actions, max_shift=max_shift)
+
+    def describe(self) -> dict[str, Any]:
+        r"""As :meth:`ActionSpace.describe`: ``TOOL,X,Y``, a tool and a point in pixels."""
+        return {"form": f"TOOL,X,Y: a tool of {', '.join(self.categories)} and a point in "
+                        "pixels, y up, e.g. obj1,90,400",
+                "columns": self._columns(["x", "y"]), "categories": list(self.categories)}
+
+    def default_prior(self, **settings: Any) -> ObjectPrior:
+        r"""SSUP's object prior over tool placements (:class:`~puzzles.priors.ObjectPrior`),
+        with ``settings`` (its fields: ``sigma``, ``mode``, ``snap``, ...) over its defaults."""
+        return ObjectPrior(**settings)
 
     def to_unit(self, actions: Sequence[Any]) -> np.ndarray:
         rows = []
@@ -363,7 +429,7 @@ class ToolPlacementSpace(ActionSpace):
 class UniformPrior:
     r"""The prior of a space one knows nothing about: uniform legal actions.
 
-    It has the interface of :class:`~puzzles.families.vt.priors.ObjectPrior` (``sample``,
+    It has the interface of :class:`~puzzles.priors.ObjectPrior` (``sample``,
     ``sample_many``, ``sample_batch``, ``centres``), so agents can use either.
     """
 

@@ -20,9 +20,8 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from puzzles.actions import Action
-
 if TYPE_CHECKING:
+    from puzzles.actions import Action
     from puzzles.puzzle import Puzzle
 
 __all__ = ["snap_vertical"]
@@ -34,6 +33,13 @@ def _offsets(max_shift: float, step: float) -> np.ndarray:
     return np.stack([k, -k], axis=1).ravel()
 
 
+def _raised(action: Action, dy: float) -> Action:
+    """``action`` moved ``dy`` px up (down for a negative ``dy``)."""
+    # the action's own class, called directly: dataclasses.replace costs twice as much, and
+    # this runs once per candidate and offset
+    return type(action)(action.tool, action.x, action.y + dy)
+
+
 def _first_legal(puzzle: Puzzle, acts: list[Action], offs: np.ndarray) -> np.ndarray:
     """Index into ``offs`` of each action's first legal vertical offset (-1: none).
 
@@ -42,7 +48,7 @@ def _first_legal(puzzle: Puzzle, acts: list[Action], offs: np.ndarray) -> np.nda
     first = np.full(len(acts), -1)
     todo = np.arange(len(acts))
     for k, d in enumerate(offs):
-        ok = puzzle.legal_mask([Action(acts[i].tool, acts[i].x, acts[i].y + d) for i in todo])
+        ok = puzzle.legal_mask([_raised(acts[i], d) for i in todo])
         first[todo[ok]] = k
         todo = todo[~ok]
         if not todo.size:
@@ -93,16 +99,14 @@ def snap_vertical(puzzle: Puzzle, actions: Sequence[Any], max_shift: float = 60.
     illegal_d = legal_d - np.sign(legal_d) * step
     for _ in range(refine):
         mid = (legal_d + illegal_d) / 2
-        mid_ok = puzzle.legal_mask([Action(acts[i].tool, acts[i].x, acts[i].y + d)
-                                    for i, d in zip(rows, mid, strict=True)])
+        mid_ok = puzzle.legal_mask([_raised(acts[i], d) for i, d in zip(rows, mid, strict=True)])
         legal_d = np.where(mid_ok, mid, legal_d)
         illegal_d = np.where(mid_ok, illegal_d, mid)
     shifted = legal_d + np.sign(legal_d) * margin
-    cand = [Action(acts[i].tool, acts[i].x, acts[i].y + d) for i, d in zip(rows, shifted,
-                                                                            strict=True)]
+    cand = [_raised(acts[i], d) for i, d in zip(rows, shifted, strict=True)]
     cand_ok = puzzle.legal_mask(cand) if cand else np.zeros(0, bool)
     for i in bad:
         out[i] = None
     for i, a, keep, d in zip(rows, cand, cand_ok, legal_d, strict=True):
-        out[i] = a if keep else Action(acts[i].tool, acts[i].x, acts[i].y + d)
+        out[i] = a if keep else _raised(acts[i], d)
     return out

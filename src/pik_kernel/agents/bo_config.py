@@ -19,8 +19,8 @@ from pik_kernel.agents.mental import MentalConfig
 from pik_kernel.configs import replace_flat
 from pik_kernel.effects import EffectParams
 from puzzles.actions import UniformPrior
-from puzzles.families.vt.priors import ObjectPrior
 from puzzles.noise import NoiseParams
+from puzzles.priors import ObjectPrior
 
 __all__ = ["CandidateConfig", "CausalPIKConfig", "DeliberationConfig", "EffectsConfig",
            "GPConfig"]
@@ -52,7 +52,7 @@ class CandidateConfig:
         refresh: draw new candidates (the next Sobol points of the same sequence and new
             prior samples) before every attempt after the first, instead of keeping the first
             attempt's all episode; cheap with the network's effects.
-        prior: the action prior (SSUP's :class:`~puzzles.families.vt.priors.ObjectPrior` for
+        prior: the action prior (SSUP's :class:`~puzzles.priors.ObjectPrior` for
             tool placements, or :class:`~puzzles.actions.UniformPrior`); on a space it cannot
             sample, the space's own :meth:`~puzzles.actions.ActionSpace.default_prior` is used
             (PHYRE's ball: :class:`~puzzles.families.phyre.priors.BallObjectPrior`).

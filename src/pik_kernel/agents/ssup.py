@@ -4,7 +4,7 @@ Our own implementation of the model of *Rapid trial-and-error learning with simu
 supports flexible tool use and physical reasoning* (PNAS 117(47):29302, 2020):
 
 * **Sample.** Candidate actions come from an object-based prior
-  (:class:`~puzzles.families.vt.priors.ObjectPrior`, by default its ``"band"`` shape:
+  (:class:`~puzzles.priors.ObjectPrior`, by default its ``"band"`` shape:
   Gaussian in ``x`` around a dynamic object, uniform in ``y``) with probability ``epsilon``, and
   otherwise from a learned policy :class:`GaussianMixturePolicy`: a softmax over the tools
   and, per tool, a 2-d
@@ -55,10 +55,10 @@ from pik_kernel.agents.checks import check_choice, check_int, check_real
 from pik_kernel.agents.mental import MentalConfig
 from pik_kernel.configs import replace_flat
 from puzzles.actions import ActionSpace
-from puzzles.families.vt.priors import MODES as PRIOR_MODES
-from puzzles.families.vt.priors import WEIGHTS as PRIOR_WEIGHTS
-from puzzles.families.vt.priors import ObjectPrior
 from puzzles.noise import NoiseParams
+from puzzles.priors import MODES as PRIOR_MODES
+from puzzles.priors import WEIGHTS as PRIOR_WEIGHTS
+from puzzles.priors import ObjectPrior
 from puzzles.puzzle import Puzzle
 from puzzles.rollout import Rollout
 from puzzles.score import mental_score, ssup_reward
@@ -76,7 +76,7 @@ class SamplingConfig:
             policy (the paper initialises with a few per tool).
         epsilon: probability that a candidate comes from the prior instead of the policy
             (epsilon-greedy exploration).
-        prior_mode: shape of :class:`~puzzles.families.vt.priors.ObjectPrior` (tool
+        prior_mode: shape of :class:`~puzzles.priors.ObjectPrior` (tool
             placements; another space uses its own prior and ignores this and
             ``prior_sigma``): ``"band"``
             (Gaussian in ``x`` around a dynamic object, uniform in ``y``: the shape the
@@ -92,7 +92,7 @@ class SamplingConfig:
         max_policy_tries: draws of a legal action from the policy before falling back to the
             prior.
         prior_weights: how the prior picks its object: ``"uniform"`` or ``"area"`` (in
-            proportion to the object's area; :class:`~puzzles.families.vt.priors.ObjectPrior`).
+            proportion to the object's area; :class:`~puzzles.priors.ObjectPrior`).
         prior_keep_choice: an illegal prior draw redraws only its position, around the same
             object, on the same side, with the same tool (``ObjectPrior.keep_choice``).
         prior_reach: ``"above-below"``: the sd (px) of a draw's distance from the object's
@@ -477,8 +477,7 @@ class SSUPAgent(BaseAgent):
             raise ValueError(f"config must be an SSUPConfig, got {self.config!r}")
         s = self.config.sampling
         self.prior = ObjectPrior(sigma=s.prior_sigma, mode=s.prior_mode, snap=s.snap,
-                                 weights=s.prior_weights, keep_choice=s.prior_keep_choice,
-                                 reach=s.prior_reach)
+                                 weights=s.prior_weights, keep_choice=s.prior_keep_choice)
 
     def __repr__(self) -> str:
         return f"SSUPAgent({self.config!r})"

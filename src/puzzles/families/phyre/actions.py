@@ -22,6 +22,7 @@ import numpy as np
 
 from puzzles.actions import ActionError, ActionSpace, Placement
 from puzzles.families.phyre.physics import SCENE_SIZE
+from puzzles.families.phyre.priors import BallObjectPrior
 from puzzles.puzzle import Puzzle
 from puzzles.spec import PuzzleSpec
 
@@ -104,12 +105,18 @@ class BallSpace(ActionSpace):
         x, y, radius = ball_pixels(action)
         return radius <= x <= SCENE_SIZE - radius and radius <= y <= SCENE_SIZE - radius
 
-    def default_prior(self) -> Any:
+    def default_prior(self, **settings: Any) -> BallObjectPrior:
         r"""SSUP's object prior adapted to the ball
-        (:class:`~puzzles.families.phyre.priors.BallObjectPrior`)."""
-        from puzzles.families.phyre.priors import BallObjectPrior  # it imports this module
+        (:class:`~puzzles.families.phyre.priors.BallObjectPrior`), with ``settings`` (its
+        fields: ``sigma``, ``max_tries``) over its defaults."""
+        return BallObjectPrior(**settings)
 
-        return BallObjectPrior()
+    def describe(self) -> dict[str, Any]:
+        r"""As :meth:`ActionSpace.describe <puzzles.actions.ActionSpace.describe>`: ``X,Y,R``,
+        the ball's centre and radius as unit values."""
+        return {"form": "X,Y,R: the ball's centre and radius as values in [0, 1], e.g. "
+                        "0.5,0.8,0.3",
+                "columns": self._columns(["x", "y", "r"]), "categories": [None]}
 
     def pixel_size(self) -> np.ndarray:
         r"""One pixel in ``(x, y, r)``: ``1/255`` for the centre, ``1/30`` for the radius."""

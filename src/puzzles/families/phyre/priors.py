@@ -2,7 +2,7 @@ r"""SSUP's object-based prior (Allen, Smith & Tenenbaum 2020) for PHYRE's ball a
 
 SSUP's "Sample" step draws actions near the objects that can move: a sample picks a tool
 uniformly, picks one of the scene's dynamic objects uniformly, and draws the placement point
-around that object (:class:`~puzzles.families.vt.priors.ObjectPrior`, whose default shape, an
+around that object (:class:`~puzzles.priors.ObjectPrior`, whose default shape, an
 isotropic Gaussian around the object's initial centre, is the one Causal-PIK's paper loop and
 this module keep). PHYRE's BALL action has no tool to choose but a radius, so a sample here
 
@@ -24,7 +24,7 @@ What is SSUP's and what was inferred for PHYRE:
 
 * the choice of an object, uniform over the dynamic ones, and the Gaussian placement around
   its centre are SSUP's (Allen et al. 2020, the "Sample" step; the rule and shape
-  :class:`~puzzles.families.vt.priors.ObjectPrior` implements for Virtual Tools);
+  :class:`~puzzles.priors.ObjectPrior` implements for Virtual Tools);
 * the radius, uniform, is inferred (SSUP has no radius; it chooses among its tools uniformly);
 * ``sigma = 21`` px is inferred, not fitted: the 50 px of the paper-loop Gaussian (about one
   object's size in Virtual Tools' 600 px scene) scaled to PHYRE's 256 px scene
@@ -33,7 +33,7 @@ What is SSUP's and what was inferred for PHYRE:
   ball prior", measures both on a training fold);
 * after :attr:`BallObjectPrior.max_tries` object-based draws without a legal ball,
   :meth:`~BallObjectPrior.sample` draws uniformly over the action cube until one is legal
-  (as :class:`~puzzles.families.vt.priors.ObjectPrior` does).
+  (as :class:`~puzzles.priors.ObjectPrior` does).
 
 Draws are screened in batches with the space's fast ``legal_mask``;
 :meth:`~BallObjectPrior.sample` confirms the first legal draw with the exact ``is_legal``, so
@@ -45,14 +45,17 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from puzzles.actions import ActionSpace, screened_batch
-from puzzles.families.phyre.actions import BallAction, BallSpace
 from puzzles.families.phyre.physics import SCENE_SIZE
-from puzzles.puzzle import Puzzle
+from puzzles.priors import screened_batch
+
+if TYPE_CHECKING:  # the ball space imports this module, for its default prior
+    from puzzles.actions import ActionSpace
+    from puzzles.families.phyre.actions import BallAction
+    from puzzles.puzzle import Puzzle
 
 __all__ = ["BallObjectPrior"]
 
@@ -65,7 +68,7 @@ _SCALE = SCENE_SIZE - 1  # PHYRE's ball centre is (x * 255, y * 255) px
 class BallObjectPrior:
     r"""Object-based prior over PHYRE's ball actions (SSUP's "Sample" step; see the module).
 
-    It has the interface of :class:`~puzzles.families.vt.priors.ObjectPrior` and
+    It has the interface of :class:`~puzzles.priors.ObjectPrior` and
     :class:`~puzzles.actions.UniformPrior` (``fits``, ``sample``, ``sample_many``,
     ``sample_batch``, ``centres``).
 
@@ -92,8 +95,9 @@ class BallObjectPrior:
                              f"got {self.max_tries!r}")
 
     def fits(self, space: ActionSpace) -> bool:
-        r"""Whether this prior can sample ``space``: PHYRE's ball actions only."""
-        return isinstance(space, BallSpace)
+        r"""Whether this prior can sample ``space``: a space whose own default prior is a ball
+        prior (PHYRE's ball actions, :class:`~puzzles.families.phyre.actions.BallSpace`)."""
+        return isinstance(space.default_prior(), BallObjectPrior)
 
     def objects(self, puzzle: Puzzle) -> np.ndarray:
         r"""``D x 2`` initial centres (px) of the dynamic objects (the scene's middle when

@@ -3,10 +3,10 @@ r"""The Virtual Tools family (Allen, Smith & Tenenbaum 2020): 20 original levels
 
 The folder holds what is particular to Virtual Tools: its level-file format
 (:mod:`~puzzles.families.vt.format`), the stored levels (:mod:`~puzzles.families.vt.library`),
-the variation templates and generator (:mod:`~puzzles.families.vt.variations`), SSUP's
-object prior over tool placements (:mod:`~puzzles.families.vt.priors`) and the game's physics
-(:mod:`~puzzles.families.vt.physics`). Its actions are the engine's tool placements
-(:class:`~puzzles.actions.ToolPlacementSpace`).
+the variation templates and generator (:mod:`~puzzles.families.vt.variations`) and the game's
+physics (:mod:`~puzzles.families.vt.physics`). Its actions are the engine's tool placements
+(:class:`~puzzles.actions.ToolPlacementSpace`), sampled by SSUP's object prior
+(:mod:`puzzles.priors`).
 """
 
 from __future__ import annotations

@@ -1,4 +1,6 @@
-r"""The object-based action prior of SSUP (Allen et al., 2020), shared by SSUP and Causal-PIK.
+r"""The object-based prior over tool placements of SSUP (Allen et al., 2020), shared by SSUP and
+Causal-PIK: the prior :meth:`ToolPlacementSpace.default_prior
+<puzzles.actions.ToolPlacementSpace.default_prior>` returns.
 
 SSUP's prior encodes that useful placements are near the objects that can move: a sample picks
 a tool uniformly, picks one of the puzzle's dynamic objects uniformly, and draws the placement
@@ -11,22 +13,14 @@ point around that object's initial centre, in one of these shapes (``mode``):
   prior": an ``x`` "in an area that extends slightly beyond the width of the object" and a
   ``y`` "either above or below that object"): ``x`` as for ``"extent"``, and ``y`` uniform
   under the object (from the floor to its bottom) or over it (from its top to the ceiling),
-  each half the time. Unlike the band, half the mass lies under the object, where the
-  published runs' first attempts on Bridge, Table_A and SeeSaw are (median ``y`` 33-48 px,
-  under spans at 100-115 px).
+  each half the time. Unlike the band, half the mass lies under the object.
 * ``"extent"``: the same band, as wide as the object: ``x`` uniform over the object's initial
   horizontal extent widened by half the tool's width on each side (every ``x`` where the tool
   would overlap the object's span), plus Gaussian jitter (sd ``sigma``), and ``y`` uniform over
   the world's height. A long object (a bridge span, a see-saw, a table top) is then covered
-  along its whole length, not only near its centre: in the reference SSUP runs the Bridge
-  placements lie at ``x`` 166-285 under a span covering 122-299 (centre 210), and the SeeSaw
-  ones at 237-346 under a plank covering 220-420; a Gaussian around the centre rarely reaches
-  the ends. This is the shape the
-  reference SSUP runs imply: in ``ssup_full.csv`` (Allen et al.'s model runs, Basic level, 440
-  placements) ``x`` stays within 66-102 px (5-95 %) of a ball at ``x = 100`` while ``y`` spreads
-  over 255-536 px above the ball at ``y = 215``, which an isotropic Gaussian of any one spread
-  cannot produce. Over the 20 original levels a band prior (sd 10-25 px) solves 11 % of its
-  legal samples against 7 % for the isotropic 50 px Gaussian and 6 % for uniform placements.
+  along its whole length, not only near its centre, where a Gaussian around the centre rarely
+  reaches. ``docs/engine.md`` ("The object prior's shapes") has what the reference SSUP runs
+  show of these shapes.
 
 The object is picked uniformly (``weights="uniform"``, the default) or in proportion to its
 area (``weights="area"``): a point drawn uniformly over the dynamic objects' surface names its
@@ -47,13 +41,18 @@ from __future__ import annotations
 
 import math
 import weakref
+from collections.abc import Callable
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
-from puzzles.actions import Action, ActionSpace, ToolPlacementSpace, screened_batch
-from puzzles.puzzle import Puzzle
-from puzzles.spec import PuzzleSpec
+if TYPE_CHECKING:  # the action spaces import this module, for their default priors
+    from puzzles.actions import Action, ActionSpace
+    from puzzles.puzzle import Puzzle
+    from puzzles.spec import PuzzleSpec
+
+__all__ = ["MODES", "WEIGHTS", "ObjectPrior", "object_areas", "screened_batch", "uniform_legal"]
 
 MODES = ("gaussian", "band", "extent", "above-below")
 """The shapes of :class:`ObjectPrior` around an object."""
@@ -109,10 +108,6 @@ class ObjectPrior:
             new choice. The choice is then distributed as drawn, not in proportion to how
             often its region is legal: the narrow free space under a span is reached as
             often as the open air over it.
-        reach: ``"above-below"`` only: how far from the object's edge ``y`` lies. ``None``
-            (the default) draws it uniformly over the whole side, floor to bottom or top to
-            ceiling; a number draws the distance from a half-normal with this sd (px), so
-            draws stay near the object.
 
     Raises:
         ValueError: an unknown ``mode`` or ``weights``, a non-positive ``sigma`` or a negative
@@ -125,7 +120,6 @@ class ObjectPrior:
     snap: float = 0.0
     weights: str = "uniform"
     keep_choice: bool = False
-    reach: float | None = None
 
     def __post_init__(self) -> None:
         if self.mode not in MODES:
@@ -139,17 +133,14 @@ class ObjectPrior:
         if not (isinstance(self.snap, (int, float)) and math.isfinite(self.snap)
                 and self.snap >= 0):
             raise ValueError(f"ObjectPrior.snap must be a non-negative number, got {self.snap!r}")
-        if self.reach is not None and not (isinstance(self.reach, (int, float))
-                                           and math.isfinite(self.reach) and self.reach > 0):
-            raise ValueError(f"ObjectPrior.reach must be None or a positive number, "
-                             f"got {self.reach!r}")
         if not isinstance(self.max_tries, int) or self.max_tries < 0:
             raise ValueError(
                 f"ObjectPrior.max_tries must be a non-negative integer, got {self.max_tries!r}")
 
     def fits(self, space: ActionSpace) -> bool:
-        r"""Whether this prior can sample ``space``: it places tools, around objects."""
-        return isinstance(space, ToolPlacementSpace)
+        r"""Whether this prior can sample ``space``: a space whose own default prior is an
+        object prior (tool placements, :class:`~puzzles.actions.ToolPlacementSpace`)."""
+        return isinstance(space.default_prior(), ObjectPrior)
 
     def boxes(self, puzzle: Puzzle) -> np.ndarray:
         """``D x 4`` initial boxes ``(xmin, ymin, xmax, ymax)`` of the dynamic objects (the
@@ -203,15 +194,12 @@ class ObjectPrior:
     def _above_below(self, puzzle: Puzzle, tools: list[str], pick: np.ndarray,
                      rng: np.random.Generator, below: np.ndarray | None = None) -> np.ndarray:
         """``x`` over the picked object's widened extent (jittered by ``sigma``), ``y``
-        under it or over it, evenly: uniform over that side, or within ``reach`` of it."""
+        uniform under it (floor to bottom) or over it (top to ceiling), evenly."""
         box = self.boxes(puzzle)[pick]
         n = len(tools)
         x = rng.uniform(*self._widened_spans(puzzle, tools, pick)) + rng.normal(0, self.sigma, n)
         if below is None:
             below = rng.random(n) < 0.5
-        if self.reach is not None:
-            gap = np.abs(rng.normal(0, self.reach, n))
-            return np.stack([x, np.where(below, box[:, 1] - gap, box[:, 3] + gap)], axis=1)
         y = np.where(below, rng.uniform(0, 1, n) * box[:, 1],
                      box[:, 3] + rng.uniform(0, 1, n) * (puzzle.height - box[:, 3]))
         return np.stack([x, y], axis=1)
@@ -232,14 +220,15 @@ class ObjectPrior:
                 are returned when the prior rarely lands on a legal placement.
         """
         names = puzzle.tool_names
+        space = puzzle.action_space
 
         def draw(m: int) -> list[Action]:
-            tools = [names[i] for i in rng.integers(len(names), size=m)]
-            xy = self._points(puzzle, tools, rng)
-            inside = puzzle.action_space.inside(xy)
-            acts = [Action(t, float(x), float(y))
-                    for t, (x, y), ok in zip(tools, xy, inside, strict=True) if ok]
-            return [a for a in puzzle.action_space.snap(acts, self.snap) if a]
+            picks = rng.integers(len(names), size=m)
+            xy = self._points(puzzle, [names[i] for i in picks], rng)
+            inside = space.inside(xy)
+            acts = [space.join(int(k), row) for k, row, ok in zip(picks, xy, inside, strict=True)
+                    if ok]
+            return [a for a in space.snap(acts, self.snap) if a]
 
         return screened_batch(draw, n, max_draws)
 
@@ -288,7 +277,7 @@ class ObjectPrior:
                 ok = np.flatnonzero(puzzle.action_space.inside(xy))
                 if ok.size:
                     i = ok[0]
-                    return Action(tools[i], float(xy[i, 0]), float(xy[i, 1]))
+                    return puzzle.action_space.join(names.index(tools[i]), xy[i])
         raise RuntimeError(f"no legal placement found for {puzzle.name!r}")
 
     def _one_choice(self, puzzle: Puzzle, tool: str, n: int,
@@ -303,6 +292,20 @@ class ObjectPrior:
     ) -> list[Action]:
         """``n`` independent samples of :meth:`sample`."""
         return [self.sample(puzzle, rng, legal_only) for _ in range(n)]
+
+
+def screened_batch(draw: Callable[[int], list], n: int, max_draws: int | None = None) -> list:
+    r"""Up to ``n`` actions from rounds of ``draw(m)``, which draws ``m`` and returns those
+    that pass its screen: ``2 (n - found)`` (at least 16) per round, at most ``max_draws``
+    (default ``20 n``) in all, so fewer than ``n`` come back when the screen rarely passes."""
+    max_draws = 20 * n if max_draws is None else max_draws
+    out: list = []
+    drawn = 0
+    while len(out) < n and drawn < max_draws:
+        m = min(max(2 * (n - len(out)), 16), max_draws - drawn)
+        drawn += m
+        out += draw(m)[:n - len(out)]
+    return out
 
 
 def uniform_legal(puzzle: Puzzle, rng: np.random.Generator, max_tries: int = 10000) -> Action:
