@@ -36,6 +36,7 @@ from pik_kernel.bench import (
     read_results,
     run_benchmark,
     summarise,
+    tables,
 )
 from pik_kernel.bench.cli import app
 from pik_kernel.bench.plots import write_plots
@@ -369,14 +370,14 @@ def test_summary_numbers():
     assert b.median_decision_time == pytest.approx(np.median([1.0, 1.0, 2.0] + [
         1.0 * (i + 1) for i in range(10)] * 2))
     assert s.reference_means()["ssup"] == (45.0, pytest.approx(np.std([50, 40], ddof=1)), 2)
-    md = s.to_markdown()
+    md = tables.to_markdown(s)
     assert "| A | 4 | 1–4 |" in md and "humans (published)" in md
     json.dumps(s.to_dict())
     from rich.console import Console
 
     con = Console(record=True, width=200)
-    con.print(s.table())
-    con.print(s.level_table())
+    con.print(tables.agent_table(s))
+    con.print(tables.level_table(s))
     assert "AUCCESS" in con.export_text()
 
 

@@ -15,9 +15,10 @@ r"""The benchmark: agents x levels x runs, in parallel, resumable, its summary, 
 Example::
 
     from pik_kernel.bench import run_benchmark, summarise
+    from pik_kernel.bench.tables import to_markdown
 
     records = run_benchmark("random", ["Basic", "Gap"], runs=20, out_path="results/vt-random.jsonl")
-    print(summarise(records).to_markdown())
+    print(to_markdown(summarise(records)))
 """
 
 from pik_kernel.bench.errors import BenchmarkError, ResultsFileWarning
@@ -31,6 +32,7 @@ from pik_kernel.bench.levels import (
     resolve_levels,
 )
 from pik_kernel.bench.manifest import ArchiveEntry, load_manifest
+from pik_kernel.bench.migrate import RECORD_FORMAT
 from pik_kernel.bench.registry import (
     AGENTS,
     agent_factory,
@@ -40,7 +42,7 @@ from pik_kernel.bench.registry import (
     parse_config,
 )
 from pik_kernel.bench.runner import RunTask, run_benchmark, run_one
-from pik_kernel.bench.store import RECORD_FORMAT, attempt_action, read_results, record_key
+from pik_kernel.bench.store import attempt_action, read_results, record_key
 from pik_kernel.bench.summary import AgentStats, LevelStats, Summary, summarise
 from pik_kernel.bench.tables import TABLE_REFERENCES
 

@@ -10,6 +10,11 @@ Examples::
                  [--plots docs/img] [--family vt|module:attribute]
     pik-bench summary results/*.jsonl [--plots docs/img] [--markdown docs/results-table.md]
                       [--runs 25] [--first-seed 8]
+    pik-bench compare A.jsonl B.jsonl [--runs 100] [--first-seed 0] [--per-level]
+    pik-bench compare docs/results/phyre/*.jsonl.gz --family phyre --tasks-per-template 10
+                      --labels causal-pik-oracle rbf
+    pik-bench ladder [results/] [--runs 50]
+    pik-bench stats docs/results/vt-*.jsonl.gz [--family phyre --tasks-per-template 10]
     pik-bench agents
     pik-bench phyre --agent causal-pik-oracle [--folds 0-9] [--setup cross]
                     [--tasks-per-template 2] [--runs 1] [--out results/phyre-cross-A.jsonl]
@@ -34,7 +39,7 @@ import warnings
 from collections.abc import Iterator, Mapping
 from contextlib import contextmanager
 from pathlib import Path
-from typing import Annotated
+from typing import TYPE_CHECKING, Annotated
 
 import typer
 from rich.console import Console
@@ -47,8 +52,12 @@ from pik_kernel.bench.registry import AGENTS, agent_factory
 from pik_kernel.bench.runner import run_benchmark
 from pik_kernel.bench.store import read_results
 from pik_kernel.bench.summary import summarise
+from pik_kernel.bench.tables import agent_table, level_table, to_markdown
 from puzzles.cli import add_version_option
 from puzzles.paths import OutputPathError, check_output_file, check_output_folder
+
+if TYPE_CHECKING:
+    from pik_kernel.bench.phyre import PhyreProtocol
 
 # Plain (click) help: rich's option tables give the help text a third of 80 columns and cut
 # long words (agent names, default paths) with an ellipsis.
@@ -124,8 +133,8 @@ def _report(records: list[dict], max_attempts: int, per_level: bool, plots: Path
             markdown: Path | None, family: str = "vt") -> None:
     summary = summarise(records, max_attempts=max_attempts, family=family)
     if per_level:
-        _out.print(summary.level_table())
-    _out.print(summary.table())
+        _out.print(level_table(summary))
+    _out.print(agent_table(summary))
     if plots is not None:
         from pik_kernel.bench.plots import write_plots
 
@@ -133,7 +142,7 @@ def _report(records: list[dict], max_attempts: int, per_level: bool, plots: Path
             _out.print(f"wrote {p}")
     if markdown is not None:
         markdown.parent.mkdir(parents=True, exist_ok=True)
-        markdown.write_text(summary.to_markdown())
+        markdown.write_text(to_markdown(summary))
         _out.print(f"wrote {markdown}")
 
 
@@ -455,6 +464,120 @@ def summary(
 @app.command("agents")
 def agents() -> None:
     r"""List the agent names and whether each can be built here."""
+def _protocol(setup: str, folds: str, tasks_per_template: int) -> PhyreProtocol:
+    from pik_kernel.bench.phyre import PhyreProtocol
+
+    return PhyreProtocol(setup, _folds(folds), tasks_per_template or None)
+
+
+def _pairs_by_fold(family: str) -> bool:
+    r"""PHYRE's runs are compared task by task within its folds, other families' by level."""
+    return family.startswith("phyre")
+
+
+@app.command("compare")
+def compare(
+    files: Annotated[list[Path], typer.Argument(help="Results files (.jsonl or .jsonl.gz).")],
+    labels: Annotated[tuple[str, str] | None, typer.Option(
+        help="FIRST SECOND: compare these two labels of the files' runs (PHYRE: a label with "
+             "{fold} names each fold's runs, e.g. causal-pik-fold{fold}-net); default: the "
+             "two files.")] = None,
+    family: Annotated[str, typer.Option(
+        help="The runs' family: its test levels (vt) or its folds (phyre).")] = "vt",
+    runs: Annotated[int, typer.Option(help="Seeds F..F+RUNS-1 at most.", min=1)] = 100,
+    first_seed: Annotated[int, typer.Option(help="F, the first seed read.", min=0)] = 0,
+    boot: Annotated[int, typer.Option(help="Bootstrap resamples.", min=1)] = 2000,
+    per_level: Annotated[bool, typer.Option(
+        help="Also each level's AUCCESS and paired difference.")] = False,
+    folds: Annotated[str, typer.Option(help="PHYRE: fold seeds, K, A-B or a list.")] = "0-9",
+    setup: Annotated[str, typer.Option(help="PHYRE: cross or within.")] = "cross",
+    tasks_per_template: Annotated[int, typer.Option(
+        help="PHYRE: the protocol's tasks per test template (0: all).", min=0)] = 2,
+) -> None:
+    r"""AUCCESS of two result sets and their difference paired by (level, seed), or on PHYRE
+    by task within each fold, with bootstrap 95 % intervals."""
+    from pik_kernel.bench.compare import (
+        file_comparison_markdown,
+        phyre_comparison_markdown,
+        run_scores_by_level,
+    )
+    from puzzles.families import get_family
+
+    try:
+        with _one_line_warnings():
+            if _pairs_by_fold(family):
+                if labels is None:
+                    raise BenchmarkError("--family phyre compares two labels: give --labels "
+                                         "FIRST SECOND")
+                protocol = _protocol(setup, folds, tasks_per_template)
+                text = phyre_comparison_markdown(_load(files), protocol, *labels, boot=boot)
+            else:
+                levels = get_family(family).puzzle_names()
+                if labels is None:
+                    if len(files) != 2:
+                        raise BenchmarkError(f"compare needs two results files (or --labels), "
+                                             f"got {len(files)}")
+                    sets = {f.name: _load([f]) for f in files}
+                else:
+                    records = _load(files)
+                    sets = {name: [r for r in records if (r.get("label") or r["agent"]) == name]
+                            for name in labels}
+                named = {name: run_scores_by_level(recs, levels, first_seed, runs)
+                         for name, recs in sets.items()}
+                text = file_comparison_markdown(named, levels, runs, boot, per_level)
+    except (BenchmarkError, ValueError) as err:
+        raise _fail(str(err)) from None
+    typer.echo(text)
+
+
+@app.command("ladder")
+def ladder(
+    results: Annotated[list[Path] | None, typer.Argument(
+        help="Folders searched for each row's file before docs/results.")] = None,
+    runs: Annotated[int, typer.Option(help="Seeds 0..RUNS-1 of every row.", min=1)] = 50,
+    boot: Annotated[int, typer.Option(help="Bootstrap resamples.", min=1)] = 2000,
+    archive: Annotated[Path, typer.Option(help="The archives' folder, searched last.")]
+        = Path("docs/results"),
+) -> None:
+    r"""The ablation ladder: the paper's loop to the defaults one change at a time, then each
+    change removed, paired on the same levels and seeds (Markdown)."""
+    from pik_kernel.bench.ladder import ladder_markdown
+    from puzzles.families import get_family
+
+    folders = [*(results if results is not None else [Path("results")]), archive]
+    with _one_line_warnings():
+        typer.echo(ladder_markdown(folders, get_family("vt").puzzle_names(), runs, boot))
+
+
+@app.command("stats")
+def stats(
+    files: Annotated[list[Path], typer.Argument(help="Results files (.jsonl or .jsonl.gz).")],
+    family: Annotated[str, typer.Option(
+        help="phyre adds its per-fold AUCCESS with intervals, per-template solves, imagination "
+             "against reality and imagination's budget.")] = "vt",
+    folds: Annotated[str, typer.Option(help="PHYRE: fold seeds, K, A-B or a list.")] = "0-9",
+    setup: Annotated[str, typer.Option(help="PHYRE: cross or within.")] = "cross",
+    tasks_per_template: Annotated[int, typer.Option(
+        help="PHYRE: the protocol's tasks per test template (0: all).", min=0)] = 2,
+    act_threshold: Annotated[float, typer.Option(
+        help="PHYRE: the imagined score that counts as imagined solved.")] = 0.99,
+) -> None:
+    r"""Per-label statistics of stored runs: decision times (every attempt of every run) and,
+    for PHYRE, where the attempts go (Markdown)."""
+    from pik_kernel.bench.stats import decision_markdown, decision_times, phyre_stats_markdown
+
+    try:
+        with _one_line_warnings():
+            records = _load(files)
+            if _pairs_by_fold(family):
+                protocol = _protocol(setup, folds, tasks_per_template)
+                typer.echo(phyre_stats_markdown(records, protocol, act_threshold))
+                typer.echo("\nDecision times\n")
+            typer.echo(decision_markdown(decision_times(records)))
+    except (BenchmarkError, ValueError) as err:
+        raise _fail(str(err)) from None
+
+
     width = max(map(len, AGENTS))
     for name in AGENTS:
         try:

@@ -162,24 +162,6 @@ class Summary:
             "reference": self.reference,
         }
 
-    def table(self) -> Any:
-        r"""The per-agent table as a :class:`rich.table.Table`."""
-        from pik_kernel.bench.tables import agent_table
-
-        return agent_table(self)
-
-    def level_table(self) -> Any:
-        r"""The per-level AUCCESS table as a :class:`rich.table.Table`."""
-        from pik_kernel.bench.tables import level_table
-
-        return level_table(self)
-
-    def to_markdown(self) -> str:
-        r"""Both tables as GitHub Markdown."""
-        from pik_kernel.bench.tables import to_markdown
-
-        return to_markdown(self)
-
 
 def _dedupe(results: Iterable[Mapping[str, Any]]) -> list[Mapping[str, Any]]:
     seen: set[tuple[str, str, int]] = set()
@@ -216,7 +198,7 @@ def summarise(results: Iterable[Mapping[str, Any]], max_attempts: int = DEFAULT_
         family: the runs' benchmark family (its level order and published figures).
 
     Returns:
-        A :class:`Summary` (``.table()``, ``.level_table()``, ``.to_markdown()``).
+        A :class:`Summary` (its tables: :mod:`pik_kernel.bench.tables`).
 
     Raises:
         ValueError: no records.

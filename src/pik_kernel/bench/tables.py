@@ -1,18 +1,15 @@
 r"""The summary's tables: per agent and per level, for the terminal (rich) or as Markdown.
 
-:class:`~pik_kernel.bench.summary.Summary` renders itself with these (``.table()``,
-``.level_table()``, ``.to_markdown()``); the cells are the same in both forms.
+:func:`agent_table`, :func:`level_table` and :func:`to_markdown` render a
+:class:`~pik_kernel.bench.summary.Summary`; the cells are the same in both forms.
 """
 
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
-from pik_kernel.bench.summary import pearson
-
-if TYPE_CHECKING:
-    from pik_kernel.bench.summary import Summary
+from pik_kernel.bench.summary import Summary, pearson
 
 TABLE_REFERENCES = ("humans", "ssup")
 NOTE = ("AUCCESS: mean ± std across levels; CI: bootstrap over runs within levels; r, p: "
