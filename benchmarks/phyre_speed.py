@@ -5,12 +5,13 @@ PHYRE (through :class:`~puzzles.families.phyre.bridge.RealPhyre`, status only, o
 per task so the pipe costs little) and by our engine (``puzzle.run(action, record=False)``,
 and with the trajectory recorded), alternating task by task, ``--repeats`` times; the table
 gives milliseconds per rollout and the ratio. Both run to the same end: solved (after 180
-touching steps) or 1000 steps. Ours runs its clock-step loop in C (``puzzles._body_states``,
-where built) and, for comparison, in Python (``prefer_compiled_loop(False)``; the rollouts are
-the same). The machine's load changes over a run, so compare the rows' ratios, which are
-measured side by side, rather than absolute times across runs.
+touching steps) or 1000 steps. Ours runs its clock-step loop in C
+(``puzzles._native._body_states``, where built) and, for comparison, in Python
+(``prefer_native(False, "rollout_loop")``; the rollouts are the same). The machine's load
+changes over a run, so compare the rows' ratios, which are measured side by side, rather than
+absolute times across runs.
 
-    PIK_PHYRE_PYTHON=/path/to/py39-with-phyre/bin/python python benchmarks/phyre_speed.py
+    PIK_PHYRE_PYTHON=/path/to/py39-with-phyre/bin/python python -m benchmarks.phyre_speed
 """
 
 from __future__ import annotations
@@ -20,11 +21,11 @@ import time
 from collections import defaultdict
 
 import numpy as np
-from phyre_fidelity import DEV_CSV, read_rows
 
+from benchmarks.common import read_phyre_outcomes
+from puzzles._native import prefer_native
 from puzzles.families.phyre import FAMILY, BallAction
 from puzzles.families.phyre.bridge import RealPhyre
-from puzzles.rollout import prefer_compiled_loop
 
 OURS = {  # row: (record, C loop)
     "ours": (False, True),
@@ -40,7 +41,7 @@ def main() -> None:
     ap.add_argument("--python", default=None, help="the PHYRE interpreter (default "
                     "$PIK_PHYRE_PYTHON)")
     args = ap.parse_args()
-    rows = [r for r in read_rows(DEV_CSV) if r["status"] != -1]
+    rows = [r for r in read_phyre_outcomes() if r["status"] != -1]
     first: dict[str, list[dict]] = defaultdict(list)
     for r in rows:
         if not first[r["template"]] or first[r["template"]][0]["task"] == r["task"]:
@@ -57,7 +58,7 @@ def main() -> None:
                 real.simulate_many(task, actions, frames=False)
                 times["real"].append((time.perf_counter() - t) / len(actions))
                 for key, (record, compiled) in OURS.items():
-                    with prefer_compiled_loop(compiled):
+                    with prefer_native(compiled, "rollout_loop"):
                         t = time.perf_counter()
                         for a in actions:
                             puzzle.run(BallAction(*a), record=record)

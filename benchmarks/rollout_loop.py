@@ -1,8 +1,8 @@
 """Noisy mental rollouts with the clock-step loop in C against the loop in Python, side by side.
 
-    python benchmarks/rollout_loop.py [--levels Basic Catapult ...] [--actions 5] [--rounds 6]
+    python -m benchmarks.rollout_loop [--levels Basic Catapult ...] [--actions 5] [--rounds 6]
 
-Both loops read body states in C; only the loop differs (``puzzles.rollout.prefer_compiled_loop``).
+Both loops read body states in C; only the loop differs (``prefer_native(..., "rollout_loop")``).
 Each level's mental simulator (the agents' defaults: SSUP's noise with half its position noise,
 the settle rule) runs ``--actions`` object-prior placements on 3 noisy worlds each; the two
 loops take turns, ``--rounds`` times. Prints the time per rollout, of it the part in
@@ -19,9 +19,9 @@ import numpy as np
 
 import puzzles.puzzle as puzzle_module
 from pik_kernel.agents.mental import MentalConfig
+from puzzles._native import prefer_native
 from puzzles.families.vt.library import load_puzzle
 from puzzles.priors import ObjectPrior
-from puzzles.rollout import prefer_compiled_loop
 
 LEVELS = ["Basic", "Catapult", "Unbox", "Launch_B", "Bridge", "Chaining", "Falling_A", "Table_A"]
 
@@ -62,7 +62,7 @@ def main() -> None:
     outs: dict[bool, list] = {}
     for _ in range(args.rounds):
         for compiled in (True, False):
-            with prefer_compiled_loop(compiled):
+            with prefer_native(compiled, "rollout_loop"):
                 in_loop[0] = 0.0
                 t = time.perf_counter()
                 outs[compiled] = run()

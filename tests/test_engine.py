@@ -12,7 +12,7 @@ from hypothesis import strategies as st
 from puzzles import ActionError, Puzzle, load_vt_level
 from puzzles.families.vt.library import load_puzzle
 from puzzles.families.vt.physics import VT_PHYSICS
-from puzzles.rollout import simulate
+from puzzles.stepping import simulate
 
 SUCCESS_TIME_TOLERANCE = 0.3 + 1e-9
 

@@ -11,8 +11,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from puzzles import geometry
-from puzzles import noise as noise_module
+from puzzles._native import prefer_native
 from puzzles.families.vt.library import load_puzzle, load_puzzle_spec
+from puzzles.geometry import box_distance, convex_hull, convex_polygon_distance
 from puzzles.noise import (
     REDRAW,
     MentalSimulator,
@@ -30,9 +31,6 @@ from puzzles.score import (
     DEFAULT_BETA,
     UNSOLVED_SCALE,
     baseline_distance,
-    box_distance,
-    convex_hull,
-    convex_polygon_distance,
     goal_distance,
     goal_distances,
     imagined_score,
@@ -369,11 +367,6 @@ def _same_rollout(a: Rollout, b: Rollout) -> bool:
             and np.array_equal(a.angles, b.angles))
 
 
-def test_compiled_collision_noise_is_built():
-    # The package installs it (setup.py); without it noisy rollouts are 2-4x slower.
-    assert noise_module.COMPILED
-
-
 @settings(max_examples=12, deadline=None)
 @given(level=st.sampled_from(["Basic", "Unsupport", "Catapult"]),
        action=st.sampled_from([SOLVING, ("obj3", 90, 500), ("obj2", 300, 300), SOLVING_UNSUPPORT]),
@@ -633,24 +626,16 @@ def test_imagined_score_of_doing_nothing_is_zero(unsupport, basic):
                                                                              sim.baseline(0)))
 
 
-def test_compiled_body_reads_are_built():
-    # The package installs them (setup.py); without them rollouts read states through pymunk.
-    from puzzles import rollout
-    assert rollout._compiled is not None
-
-
 @settings(max_examples=10, deadline=None)
 @given(level=st.sampled_from(["Basic", "Unsupport", "Catapult", "Chaining", "Falling_A"]),
        seed=st.integers(0, 2**32 - 1), settle=st.booleans())
 def test_compiled_and_pymunk_body_reads_give_the_same_rollouts(level, seed, settle):
-    from puzzles.rollout import prefer_compiled_reads
-
     puzzle = load_puzzle(level)
     rule = SettleRule() if settle else None
     for action in [None, *puzzle.action_space.sample(3, np.random.default_rng(seed))]:
         runs = []
         for compiled in (True, False):
-            with prefer_compiled_reads(compiled):
+            with prefer_native(compiled, "body_reads"):
                 runs.append(puzzle.run(action, settle=rule))
         a, b = runs
         assert _same_rollout(a, b) and a.names == b.names

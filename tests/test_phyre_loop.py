@@ -1,4 +1,4 @@
-"""PHYRE's worlds in the compiled clock-step loop (``puzzles._body_states.run_loop``): Box2D's
+"""PHYRE's worlds in the compiled clock-step loop (``puzzles._native._body_states``): Box2D's
 angular damping and the polled touch goal run in C, with the same rollouts as the Python loop,
 bit for bit; and ``Rollout.goal_held``, the longest unbroken goal hold."""
 
@@ -13,15 +13,17 @@ from hypothesis import strategies as st
 from pymunk._chipmunk import ffi
 from test_rollout_loop import _both_loops  # the C loop (its calls counted), then Python's
 
-import puzzles.rollout as rollout_module
+import puzzles.stepping as stepping_module
+from puzzles._native import prefer_native
 from puzzles.families.phyre import FAMILY
 from puzzles.families.vt.library import load_puzzle as load_vt
 from puzzles.goals import PolledTouching
-from puzzles.rollout import Rollout, prefer_compiled_loop, simulate
+from puzzles.rollout import Rollout
 from puzzles.spec import ANY
+from puzzles.stepping import simulate
 
-compiled = pytest.mark.skipif(rollout_module._compiled is None,
-                              reason="puzzles._body_states was not built")
+compiled = pytest.mark.skipif(stepping_module._compiled is None,
+                              reason="puzzles._native._body_states was not built")
 
 # Several kinds of scene: two goal balls (00000, 00018, 00022, 00023: the gap test), scenes that
 # fall asleep without an action (00000, 00012, 00019), bars, jars and bowls.
@@ -72,14 +74,14 @@ def test_phyre_solving_and_failing_actions_are_the_same_in_either_loop(template)
         for record in (False, True):
             fast, slow, _ = _both_loops(lambda a=action, r=record: puzzle.run(a, record=r))
             assert _identical(fast, slow)
-    margin = rollout_module._GAP_MARGIN
-    rollout_module._GAP_MARGIN = float("inf")
+    margin = stepping_module._GAP_MARGIN
+    stepping_module._GAP_MARGIN = float("inf")
     try:
         for action in actions[:4]:
             fast, slow, _ = _both_loops(lambda a=action: puzzle.run(a))
             assert _identical(fast, slow)
     finally:
-        rollout_module._GAP_MARGIN = margin
+        stepping_module._GAP_MARGIN = margin
 
 
 def _solved(puzzle, rng, tries: int = 400):
@@ -96,7 +98,7 @@ def _solved(puzzle, rng, tries: int = 400):
 def test_a_solved_rollout_held_its_goal_at_least_3_s(template, compiled_loop):
     puzzle = _puzzle(template)
     action, _ = _solved(puzzle, np.random.default_rng(0))
-    with prefer_compiled_loop(compiled_loop):
+    with prefer_native(compiled_loop, "rollout_loop"):
         sim = puzzle.new_simulation()
         assert sim.place(puzzle.action_space.placement(action))
         rollout = simulate(sim, puzzle.max_time, action, record=True)
@@ -169,7 +171,7 @@ def test_the_touch_callbacks_run_in_c_during_the_loop_and_are_put_back_after_it(
     it, the world's Python callbacks count on, as they do after the Python loop."""
     puzzle = _puzzle("00011")  # its goal objects touch from about 6.6 s to 8.2 s
     installed = []
-    touch_in_c = rollout_module._touch_in_c
+    touch_in_c = stepping_module._touch_in_c
 
     def spy(sim, s):
         goal = touch_in_c(sim, s)
@@ -178,15 +180,15 @@ def test_the_touch_callbacks_run_in_c_during_the_loop_and_are_put_back_after_it(
 
     fast = puzzle.new_simulation()
     before = _handler_callbacks(fast)
-    rollout_module._touch_in_c = spy
+    stepping_module._touch_in_c = spy
     try:
         simulate(fast, 7.0, None, record=False)
     finally:
-        rollout_module._touch_in_c = touch_in_c
+        stepping_module._touch_in_c = touch_in_c
     assert installed == [True]
     assert _handler_callbacks(fast) == before  # pymunk's, which call the world's callbacks
     slow = puzzle.new_simulation()
-    with prefer_compiled_loop(False):
+    with prefer_native(False, "rollout_loop"):
         simulate(slow, 7.0, None, record=False)
     counts = []
     for _ in range(120):
@@ -219,5 +221,5 @@ def test_the_c_loop_with_python_touch_callbacks_gives_the_same_rollouts(monkeypa
     rng = np.random.default_rng(23)
     actions = [None, *(puzzle.action_space.sample_legal(rng) for _ in range(6))]
     with_c = [puzzle.run(a) for a in actions]
-    monkeypatch.setattr(rollout_module, "_TOUCH_BUILT", False)
+    monkeypatch.setattr(stepping_module, "_TOUCH_BUILT", False)
     assert all(_identical(a, puzzle.run(action)) for a, action in zip(with_c, actions, strict=True))

@@ -1,4 +1,4 @@
-"""The clock-step loop in C (``puzzles._body_states.run_loop``) against the Python loop: the
+"""The clock-step loop in C (``puzzles._native._body_states.run_loop``) against the Python loop: the
 same rollouts, bit for bit, for every kind of goal timer, with and without the settle rule,
 recording or not."""
 
@@ -9,15 +9,17 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-import puzzles.rollout as rollout_module
+import puzzles.stepping as stepping_module
+from puzzles._native import prefer_native
 from puzzles.families.vt.library import load_puzzle
 from puzzles.noise import MentalSimulator
 from puzzles.puzzle import Puzzle
-from puzzles.rollout import SettleRule, prefer_compiled_loop, prefer_compiled_reads
+from puzzles.rollout import SettleRule
 from puzzles.spec import InGoal, Touch
+from puzzles.stepping import simulate
 
-pytestmark = pytest.mark.skipif(rollout_module._compiled is None,
-                                reason="puzzles._body_states was not built")
+pytestmark = pytest.mark.skipif(stepping_module._compiled is None,
+                                reason="puzzles._native._body_states was not built")
 
 
 def _identical(a, b) -> bool:
@@ -30,18 +32,18 @@ def _identical(a, b) -> bool:
 def _both_loops(run) -> tuple:
     r"""``run()`` with the loop in C (checking that it ran there) and in Python."""
     calls = []
-    compiled = rollout_module._compiled_loop
+    compiled = stepping_module._compiled_loop
 
     def spy(*args):
         calls.append(1)
         return compiled(*args)
 
-    rollout_module._compiled_loop = spy
+    stepping_module._compiled_loop = spy
     try:
         fast = run()
     finally:
-        rollout_module._compiled_loop = compiled
-    with prefer_compiled_loop(False):
+        stepping_module._compiled_loop = compiled
+    with prefer_native(False, "rollout_loop"):
         slow = run()
     return fast, slow, len(calls)
 
@@ -78,15 +80,16 @@ def test_contact_and_any_object_timers_are_the_same_in_either_loop(goal):
     assert any(puzzle.run(a).solved for a in actions)  # the timer does run to a win
 
 
-@pytest.mark.parametrize("name, switch", [("Basic", prefer_compiled_reads),
-                                          ("phyre:00007:008", prefer_compiled_loop)])
-def test_the_loop_runs_in_python_when_switched_off(name, switch):
+@pytest.mark.parametrize("name, paths", [("Basic", ("body_reads",)),
+                                         ("phyre:00007:008", ("rollout_loop",)),
+                                         ("Basic", ())])
+def test_the_loop_runs_in_python_when_switched_off(name, paths):
     from puzzles.families import load_puzzle as load_any
 
     puzzle = load_any(name)
     _, _, calls = _both_loops(lambda: puzzle.run(None))
     assert calls == 1
-    with switch(False):
+    with prefer_native(False, *paths):
         _, _, calls = _both_loops(lambda: puzzle.run(None))
     assert calls == 0
 
@@ -102,8 +105,6 @@ def test_polled_goals_and_angular_damping_run_in_c_with_the_same_rollout():
 
 
 def test_a_run_without_a_time_limit_is_refused():
-    from puzzles.rollout import simulate
-
     puzzle = load_puzzle("Basic")
     with pytest.raises(ValueError, match="max_time must be a finite"):
         simulate(puzzle.new_simulation(), float("inf"))

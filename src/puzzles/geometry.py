@@ -1,4 +1,5 @@
-"""Plane geometry on lists of ``(x, y)`` vertices, computed as the reference engine does.
+"""Plane geometry on lists of ``(x, y)`` vertices, computed as the reference engine does, and
+the vectorised distances the score measures (convex hulls, point-polygon and box-box distances).
 
 The centroid and area formulas follow the reference engine's float operations so that body
 positions (and hence trajectories) match it to the last bit where possible.
@@ -9,6 +10,8 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
+
+import numpy as np
 
 Point = tuple[float, float]
 Polygon = list[Point]
@@ -187,3 +190,56 @@ def thick_polyline(points: Sequence[Sequence[float]], r: float) -> list[Polygon]
     next3, next4 = _end_cap(pts[-1], pts[-2], r)
     quads.append([prev1, prev2, next3, next4])
     return quads
+
+
+# ---- distances, vectorised with numpy ------------------------------------------------------
+def convex_hull(points: np.ndarray) -> np.ndarray:
+    """Counter-clockwise convex hull of 2-d points (monotone chain), without repeated points."""
+    pts = sorted({(float(x), float(y)) for x, y in np.asarray(points, dtype=float)})
+    if len(pts) < 3:
+        return np.array(pts, dtype=float).reshape(-1, 2)
+
+    def cross(o, a, b):
+        return (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
+
+    lower: list[tuple[float, float]] = []
+    for p in pts:
+        while len(lower) >= 2 and cross(lower[-2], lower[-1], p) <= 0:
+            lower.pop()
+        lower.append(p)
+    upper: list[tuple[float, float]] = []
+    for p in reversed(pts):
+        while len(upper) >= 2 and cross(upper[-2], upper[-1], p) <= 0:
+            upper.pop()
+        upper.append(p)
+    return np.array(lower[:-1] + upper[:-1], dtype=float)
+
+
+def convex_polygon_distance(points: np.ndarray, hull: np.ndarray) -> np.ndarray:
+    r"""Distances from points to a convex polygon (0 inside or on it), vectorised.
+
+    Args:
+        points: ``... x 2`` query points.
+        hull: ``m x 2`` vertices of a convex polygon, counter-clockwise (:func:`convex_hull`).
+
+    Returns:
+        Distances, shaped as ``points`` without the last axis.
+    """
+    p = np.asarray(points, dtype=float)
+    a = hull
+    e = np.roll(hull, -1, axis=0) - a  # m edges
+    w = p[..., None, :] - a  # ... x m x 2
+    length2 = np.einsum("ij,ij->i", e, e)
+    t = np.clip(np.einsum("...ij,ij->...i", w, e) / np.where(length2 > 0, length2, 1.0), 0, 1)
+    nearest = np.linalg.norm(w - t[..., None] * e, axis=-1).min(axis=-1)
+    cross = e[:, 0] * w[..., 1] - e[:, 1] * w[..., 0]
+    inside = (cross >= 0).all(axis=-1)
+    return np.where(inside, 0.0, nearest)
+
+
+def box_distance(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Distances between axis-aligned boxes ``(xmin, ymin, xmax, ymax)`` (0 if they meet)."""
+    a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+    dx = np.maximum(0.0, np.maximum(a[..., 0] - b[..., 2], b[..., 0] - a[..., 2]))
+    dy = np.maximum(0.0, np.maximum(a[..., 1] - b[..., 3], b[..., 1] - a[..., 3]))
+    return np.hypot(dx, dy)

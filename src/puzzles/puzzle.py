@@ -17,9 +17,11 @@ from pydantic import ValidationError
 
 from puzzles.actions import ActionSpace, ToolPlacementSpace
 from puzzles.physics import Physics
-from puzzles.rollout import ILLEGAL, Rollout, SettleRule, simulate
+from puzzles.probes import DiscProbe, ToolProbe
+from puzzles.rollout import ILLEGAL, Rollout, SettleRule
 from puzzles.spec import ANY, MAX_COORDINATE, PuzzleSpec, format_errors
-from puzzles.world import DiscProbe, Simulation, ToolProbe, resolve_physics
+from puzzles.stepping import simulate
+from puzzles.world import Simulation, resolve_physics
 
 __all__ = ["Puzzle", "check_instance"]
 

@@ -59,6 +59,7 @@ from typing import Any
 
 import numpy as np
 
+from puzzles.geometry import box_distance, convex_hull, convex_polygon_distance
 from puzzles.noise import MentalSimulator
 from puzzles.puzzle import Puzzle
 from puzzles.rollout import ILLEGAL, Rollout
@@ -110,59 +111,6 @@ def score_from_distances(d_c: float, d_0: float, solved: bool = False,
         _check_beta(beta)
         return 1.0
     return unsolved_scale * shaped_value(d_c, d_0, beta)
-
-
-# ---- geometry -----------------------------------------------------------------------------
-def convex_hull(points: np.ndarray) -> np.ndarray:
-    """Counter-clockwise convex hull of 2-d points (monotone chain), without repeated points."""
-    pts = sorted({(float(x), float(y)) for x, y in np.asarray(points, dtype=float)})
-    if len(pts) < 3:
-        return np.array(pts, dtype=float).reshape(-1, 2)
-
-    def cross(o, a, b):
-        return (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
-
-    lower: list[tuple[float, float]] = []
-    for p in pts:
-        while len(lower) >= 2 and cross(lower[-2], lower[-1], p) <= 0:
-            lower.pop()
-        lower.append(p)
-    upper: list[tuple[float, float]] = []
-    for p in reversed(pts):
-        while len(upper) >= 2 and cross(upper[-2], upper[-1], p) <= 0:
-            upper.pop()
-        upper.append(p)
-    return np.array(lower[:-1] + upper[:-1], dtype=float)
-
-
-def convex_polygon_distance(points: np.ndarray, hull: np.ndarray) -> np.ndarray:
-    r"""Distances from points to a convex polygon (0 inside or on it), vectorised.
-
-    Args:
-        points: ``... x 2`` query points.
-        hull: ``m x 2`` vertices of a convex polygon, counter-clockwise (:func:`convex_hull`).
-
-    Returns:
-        Distances, shaped as ``points`` without the last axis.
-    """
-    p = np.asarray(points, dtype=float)
-    a = hull
-    e = np.roll(hull, -1, axis=0) - a  # m edges
-    w = p[..., None, :] - a  # ... x m x 2
-    length2 = np.einsum("ij,ij->i", e, e)
-    t = np.clip(np.einsum("...ij,ij->...i", w, e) / np.where(length2 > 0, length2, 1.0), 0, 1)
-    nearest = np.linalg.norm(w - t[..., None] * e, axis=-1).min(axis=-1)
-    cross = e[:, 0] * w[..., 1] - e[:, 1] * w[..., 0]
-    inside = (cross >= 0).all(axis=-1)
-    return np.where(inside, 0.0, nearest)
-
-
-def box_distance(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Distances between axis-aligned boxes ``(xmin, ymin, xmax, ymax)`` (0 if they meet)."""
-    a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
-    dx = np.maximum(0.0, np.maximum(a[..., 0] - b[..., 2], b[..., 0] - a[..., 2]))
-    dy = np.maximum(0.0, np.maximum(a[..., 1] - b[..., 3], b[..., 1] - a[..., 3]))
-    return np.hypot(dx, dy)
 
 
 def _rot(angle: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

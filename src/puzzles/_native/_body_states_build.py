@@ -1,7 +1,7 @@
-"""Builds ``puzzles._body_states``, the compiled body-state reads and clock-step loop of
-``puzzles.rollout`` (cffi API mode).
+"""Builds ``puzzles._native._body_states``, the compiled body-state reads and clock-step loop of
+``puzzles.stepping`` (cffi API mode).
 
-Run by setuptools at install (``setup.py``'s extensions); ``puzzles.rollout`` falls back to
+Run by setuptools at install (``setup.py``'s extensions); ``puzzles.stepping`` falls back to
 pymunk's per-body calls, with identical rollouts, when the module was not built.
 """
 
@@ -24,7 +24,7 @@ void touch_install(touch_goal *g);
 void touch_restore(touch_goal *g);
 """)
 ffibuilder.set_source(
-    "puzzles._body_states",
+    "puzzles._native._body_states",
     SOURCE,
     libraries=[] if os.name == "nt" else ["m"],
     # Python's float arithmetic rounds every product: no fused multiply-add here either.

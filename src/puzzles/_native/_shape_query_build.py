@@ -1,7 +1,7 @@
-"""Builds ``puzzles._shape_query``, the compiled overlap count of the placement probes (cffi API
-mode).
+"""Builds ``puzzles._native._shape_query``, the compiled overlap count of the placement probes
+(cffi API mode).
 
-Run by setuptools at install (``setup.py``'s extensions); ``puzzles.world`` falls back to
+Run by setuptools at install (``setup.py``'s extensions); ``puzzles.probes`` falls back to
 pymunk's ``Space.shape_query``, with the same answers, when the module was not built.
 """
 
@@ -18,7 +18,7 @@ int shape_query_solids(void *space_shape_query, void *shape_get_sensor, void *sp
                        void **out, int max);
 """)
 ffibuilder.set_source(
-    "puzzles._shape_query",
+    "puzzles._native._shape_query",
     (Path(__file__).parent / "_shape_query.c").read_text(),
     extra_compile_args=[] if os.name == "nt" else ["-std=c99", "-O2"],
 )

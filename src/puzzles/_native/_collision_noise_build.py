@@ -1,7 +1,8 @@
-"""Builds ``puzzles._collision_noise``, the compiled collision-noise callback (cffi API mode).
+"""Builds ``puzzles._native._collision_noise``, the compiled collision-noise callback (cffi API
+mode).
 
-Run by setuptools at install (``setup.py``'s ``cffi_modules``); ``puzzles.noise`` falls back to
-its Python callback, with identical rollouts, when the module was not built.
+Run by setuptools at install (``setup.py``'s extensions); ``puzzles.noise.collisions`` falls back
+to its Python callback, with identical rollouts, when the module was not built.
 """
 
 import os
@@ -22,7 +23,7 @@ void *noise_pre_solve(void);
 extern "Python" void noise_refill(void *handle, double *buffer, int n);
 """)
 ffibuilder.set_source(
-    "puzzles._collision_noise",
+    "puzzles._native._collision_noise",
     (Path(__file__).parent / "_collision_noise.c").read_text(),
     libraries=[] if os.name == "nt" else ["m"],
     # Python's float arithmetic rounds every product: no fused multiply-add here either.
