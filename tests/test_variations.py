@@ -10,10 +10,7 @@ import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
-
-from puzzles import Puzzle, load_vt_level
-from puzzles.families.vt.library import list_puzzles, load_puzzle_spec, variations_of
-from puzzles.families.vt.variations import (
+from vt_variations import (  # tools/, on pytest's path
     TemplateError,
     build_reference_variations,
     build_variation,
@@ -27,6 +24,9 @@ from puzzles.families.vt.variations import (
     scene_rejection,
     variation_name,
 )
+
+from puzzles import Puzzle, load_vt_level
+from puzzles.families.vt.library import list_puzzles, load_puzzle_spec, variations_of
 from puzzles.spec import PuzzleFormatError
 
 BASIC_TEMPLATE = {  # Basic_20240419-224009
@@ -160,7 +160,8 @@ def test_ball_takes_new_box():
 
 def test_compound_readback_matches_engine():
     """The compound polygons the builder maps are the engine's shapes, in file order."""
-    from puzzles.families.vt.variations import _Scene
+    from vt_variations import _Scene
+
     from puzzles.world import Simulation
 
     base = load_puzzle_spec("Catapult")

@@ -1,5 +1,9 @@
 r"""Puzzle variations: the reference templates, and a seeded generator of new scenes.
 
+Build-time tooling, not part of the installed package: it made the 207 variations shipped in
+``puzzles/families/vt/levels/variations/`` (``tools/build_library.py``), which load like any
+other level. Run from a source checkout (``tools/`` on the path, as ``pytest`` puts it).
+
 **Templates.** The virtual-tools-backbone ships 207 variation templates
 (``trials/Original/<Level>/templates/*.json``). A template maps object names to
 ``{"prev": box, "new": box}`` with boxes ``[xmin, xmax, ymin, ymax]``, plus optional

@@ -1,6 +1,6 @@
 """Rebuild the puzzle library in src/puzzles/families/vt/levels/ from the reference level files.
 
-    python scripts/build_library.py [--reference ../shared/reference]
+    python tools/build_library.py [--reference ../shared/reference]
 
 Writes the 20 original levels (Launch_B with the tools named as in the logged data) and every
 variation built from the reference templates, all in the project's own format.
@@ -10,6 +10,8 @@ from __future__ import annotations
 
 import argparse
 from pathlib import Path
+
+from vt_variations import build_reference_variations  # tools/ is the script's folder
 
 from puzzles import load_vt_level, save_spec
 from puzzles.families.vt.library import LIBRARY, ORIGINAL_LEVELS, reference_dir
@@ -34,10 +36,6 @@ def main() -> None:
     if ref is None:
         raise SystemExit("reference data not found: pass --reference")
     build_originals(ref)
-    try:
-        from puzzles.families.vt.variations import build_reference_variations
-    except ImportError:
-        return
     build_reference_variations(ref, LIBRARY / "variations")
 
 
