@@ -24,8 +24,8 @@ through all of them), and the rest (BoTorch, scipy).
 
 Usage::
 
-    python benchmarks/acquisition_speed.py                  # Catapult, 10 observations
-    python benchmarks/acquisition_speed.py --level Basic --decisions 5 --reported
+    python -m benchmarks.acquisition_speed                  # Catapult, 10 observations
+    python -m benchmarks.acquisition_speed --level Basic --decisions 5 --reported
 """
 
 from __future__ import annotations

@@ -1,13 +1,13 @@
 """What the collision-noise callback costs a noisy mental rollout, compiled and in Python.
 
-    python benchmarks/collision_noise_cost.py [--levels all] [--actions 6] [--samples 3]
+    python -m benchmarks.collision_noise_cost [--levels all] [--actions 6] [--samples 3]
 
 For each level, ``--actions`` prior draws (the Causal-PIK prior, seed 0) are each run in
 ``--samples`` noisy worlds of the agents' default mental simulator three ways, taking turns
 action by action so that load on a shared machine hits them alike:
 
 * ``python``: the collision noise through the Python ``pre_solve`` callback;
-* ``compiled``: the same noise through the compiled callback (``puzzles._collision_noise``);
+* ``compiled``: the same noise through the compiled callback (``puzzles._native._collision_noise``);
 * ``no contact noise``: the same noisy scenes with collision noise off (a different physics:
   unperturbed contacts come to rest sooner), a bound on what any callback could save.
 
@@ -22,9 +22,10 @@ import time
 
 import numpy as np
 
+from benchmarks.common import levels as family_levels
 from pik_kernel.agents.bo_config import CausalPIKConfig
 from pik_kernel.agents.mental import mental_noise
-from puzzles.families.vt.library import ORIGINAL_LEVELS, load_puzzle
+from puzzles.families.vt.library import load_puzzle
 from puzzles.noise import MentalSimulator, collision_noise
 
 WAYS = ("python", "compiled", "no contact noise")
@@ -73,7 +74,7 @@ def main() -> None:
     ap.add_argument("--actions", type=int, default=6)
     ap.add_argument("--samples", type=int, default=3)
     args = ap.parse_args()
-    levels = ORIGINAL_LEVELS if args.levels == "all" else args.levels.split(",")
+    levels = family_levels(args.levels)
     assert mental_noise().collision_noise
     print("| level | python (ms) | compiled (ms) | no contact noise (ms) | python / compiled "
           "| same |")

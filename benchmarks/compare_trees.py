@@ -16,7 +16,7 @@ Workloads (each prints its own seconds):
 * ``episodes``: the summed wall time of default Causal-PIK episodes run as ``pik-bench``'s
   workers run them (``run_one``), on the 20 original levels, seed 100.
 
-    python benchmarks/compare_trees.py OLD_TREE NEW_TREE [--rounds 5]
+    python -m benchmarks.compare_trees OLD_TREE NEW_TREE [--rounds 5]
 """
 
 from __future__ import annotations
@@ -104,9 +104,9 @@ import warnings
 warnings.simplefilter("ignore")
 from pik_kernel.bench.registry import agent_factory
 from pik_kernel.bench.runner import RunTask, run_one
-from puzzles.families.vt.library import ORIGINAL_LEVELS
+from puzzles.families import get_family
 total = 0.0
-for level in ORIGINAL_LEVELS:
+for level in get_family("vt").puzzle_names():
     task = RunTask("causal-pik", "causal-pik", agent_factory("causal-pik"), {}, level, 100, 10)
     total += run_one(task)["wall_time"]
 print(total)

@@ -1,6 +1,6 @@
 """Median decision time per attempt of each agent, measured side by side in one process.
 
-    python benchmarks/decision_time.py [--levels Basic,Catapult,Gap | all] [--seeds 2]
+    python -m benchmarks.decision_time [--levels Basic,Catapult,Gap | all] [--seeds 2]
                                        [--agents causal-pik,causal-pik:python-noise]
                                        [--variant 'NAME=AGENT:{"refit": "attempt"}']
 
@@ -25,22 +25,22 @@ import json
 import re
 from collections import Counter
 
-from decision_stats import print_table  # benchmarks/ is the script's folder
-
+from benchmarks.common import levels as family_levels
 from pik_kernel.bench import agent_factory, build_agent
-from puzzles.families.vt.library import ORIGINAL_LEVELS, load_puzzle
-from puzzles.noise import prefer_compiled_noise
+from pik_kernel.bench.stats import decision_markdown
+from puzzles._native import prefer_native
+from puzzles.families.vt.library import load_puzzle
 
 AGENTS = ("causal-pik", "causal-pik-oracle", "causal-pik-paper", "rbf", "ssup", "random")
 PYTHON_NOISE = ":python-noise"
 
 
 def _context(name: str):
-    return (prefer_compiled_noise(False) if name.endswith(PYTHON_NOISE)
+    return (prefer_native(False, "collision_noise") if name.endswith(PYTHON_NOISE)
             else contextlib.nullcontext())
 
 
-def _timings(notes: list[str]) -> Counter:
+def stage_timings(notes: list[str]) -> Counter:
     """Seconds per stage, summed over an episode's "attempt k: fit 0.1 s, ..." notes."""
     out: Counter = Counter()
     for note in notes:
@@ -59,7 +59,7 @@ def main() -> None:
     ap.add_argument("--variant", action="append", default=[], metavar="NAME=AGENT:JSON",
                     help="an agent with config overrides, under its own name (repeatable)")
     args = ap.parse_args()
-    levels = ORIGINAL_LEVELS if args.levels == "all" else args.levels.split(",")
+    levels = family_levels(args.levels)
     agents = {name: build_agent(agent_factory(name.removesuffix(PYTHON_NOISE)))
               for name in args.agents.split(",") if name}
     for variant in args.variant:
@@ -77,8 +77,8 @@ def main() -> None:
                     episode = agent.solve(load_puzzle(level), max_attempts=10, seed=seed)
                 times[name].append([a.decision_time for a in episode.attempts])
                 actions[name].append([a.action for a in episode.attempts])
-                split[name].update(_timings(episode.notes))
-    print_table({name: [e for e in eps if e] for name, eps in times.items()})
+                split[name].update(stage_timings(episode.notes))
+    print(decision_markdown({name: [e for e in eps if e] for name, eps in times.items()}))
     print()
     first = names[0]
     for name in names:

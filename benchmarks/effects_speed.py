@@ -1,6 +1,6 @@
 """Effects of 500 candidates: the dynamics network against simulating them, side by side.
 
-    python benchmarks/effects_speed.py [--candidates 500] [--repeats 5] [--threads 1]
+    python -m benchmarks.effects_speed [--candidates 500] [--repeats 5] [--threads 1]
 
 Per original level, the same ``--candidates`` legal Sobol placements get their effects from
 :class:`NetworkEffects` (the shipped weights) and from :class:`SimulatorEffects` as Causal-PIK's

@@ -5,7 +5,7 @@ them on the library's puzzles (the original levels and the variations our builde
 reference templates) and prints, per level, agreement on legality, on success, and on success
 time (within 0.3 s and exactly), plus target end positions within 1 px.
 
-    python benchmarks/fidelity.py [--reference ../shared/reference] [--markdown docs/fidelity.md]
+    python -m benchmarks.fidelity [--reference ../shared/reference] [--markdown docs/fidelity.md]
 """
 
 from __future__ import annotations

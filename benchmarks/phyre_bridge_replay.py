@@ -1,7 +1,7 @@
 r"""Replay ``dev.csv`` through the bridge: the real PHYRE's statuses, frame counts and end
 positions against the file's (which the real PHYRE wrote), to check the bridge itself.
 
-    PIK_PHYRE_PYTHON=/path/to/py39-with-phyre/bin/python python benchmarks/phyre_bridge_replay.py
+    PIK_PHYRE_PYTHON=/path/to/py39-with-phyre/bin/python python -m benchmarks.phyre_bridge_replay
 """
 
 from __future__ import annotations
@@ -9,15 +9,15 @@ from __future__ import annotations
 from collections import defaultdict
 
 import numpy as np
-from phyre_fidelity import DEV_CSV, read_rows
 
+from benchmarks.common import read_phyre_outcomes
 from puzzles.families.phyre.bridge import RealPhyre
 
 CODE = {"solved": 1, "unsolved": 0, "illegal": -1}
 
 
 def main() -> None:
-    rows = read_rows(DEV_CSV)
+    rows = read_phyre_outcomes()
     by_task: dict[str, list[dict]] = defaultdict(list)
     for r in rows:
         by_task[r["task"]].append(r)

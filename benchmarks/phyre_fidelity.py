@@ -11,7 +11,7 @@ and prints, per template:
 * the end-position error (px) of every dynamic object and the ball, at the last frame PHYRE
   returned (step ``60 (n_frames - 1) + 1``; our last step when our run stopped earlier).
 
-    python benchmarks/phyre_fidelity.py [--csv FILE] [--jobs 2] [--config JSON] [--plot F]
+    python -m benchmarks.phyre_fidelity [--csv FILE] [--jobs 2] [--config JSON] [--plot F]
 
 ``--config`` overrides the family's solver settings for experiments, e.g.
 ``'{"iterations": 20, "collision_slop": 0.1}'`` (a JSON object of
@@ -22,7 +22,6 @@ and prints, per template:
 from __future__ import annotations
 
 import argparse
-import csv
 import json
 import time
 from collections import defaultdict
@@ -31,22 +30,11 @@ from pathlib import Path
 import numpy as np
 from joblib import Parallel, delayed
 
+from benchmarks.common import PHYRE_DEV_CSV, read_phyre_outcomes
 from puzzles.families.phyre import FAMILY, BallAction
 from puzzles.physics import Solver
 
-ROOT = Path(__file__).resolve().parents[1]
-DEV_CSV = ROOT.parent / "shared" / "reference" / "phyre-outcomes" / "dev.csv"
 STATUS = {"illegal": -1, "unsolved": 0, "solved": 1}
-
-
-def read_rows(path: Path) -> list[dict]:
-    with open(path, newline="") as f:
-        rows = list(csv.DictReader(f))
-    for row in rows:
-        row["status"] = int(row["status"])
-        row["n_frames"] = int(row["n_frames"] or 0)
-        row["end_objects"] = json.loads(row["end_objects"]) if row["end_objects"] else None
-    return rows
 
 
 def featurized_names(puzzle) -> list[str]:
@@ -166,7 +154,7 @@ def plot(by_template: dict[str, dict], path: str) -> None:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--csv", type=Path, default=DEV_CSV)
+    ap.add_argument("--csv", type=Path, default=PHYRE_DEV_CSV)
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--config", type=json.loads, default=None)
     ap.add_argument("--templates", default=None, help="comma-separated templates (default all)")
@@ -191,7 +179,7 @@ def main() -> None:
         return
     if not args.csv.exists():
         raise SystemExit(f"{args.csv}: no such file (the real-PHYRE outcomes; see --csv)")
-    rows = read_rows(args.csv)
+    rows = read_phyre_outcomes(args.csv)
     if args.templates:
         keep = set(args.templates.split(","))
         rows = [r for r in rows if r["template"] in keep]

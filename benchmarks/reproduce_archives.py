@@ -5,20 +5,19 @@ config overrides each record names (:mod:`pik_kernel.bench.reproduce`), and comp
 attempt: the action, whether it solved and its score must be identical. Prints one row per
 label and exits non-zero on any difference.
 
-    .venv/bin/python benchmarks/reproduce_archives.py                       # seeds 0-1, all levels
-    .venv/bin/python benchmarks/reproduce_archives.py --labels random --seeds 0 --levels Basic
+    .venv/bin/python -m benchmarks.reproduce_archives                       # seeds 0-1, all levels
+    .venv/bin/python -m benchmarks.reproduce_archives --labels random --seeds 0 --levels Basic
 """
 
 from __future__ import annotations
 
 import argparse
 import sys
-from pathlib import Path
 
 from pik_kernel.bench import read_results
+from pik_kernel.bench.manifest import RESULTS_DIR as ARCHIVE
 from pik_kernel.bench.reproduce import replay_all, select
 
-ARCHIVE = Path(__file__).resolve().parents[1] / "docs" / "results"
 DEFAULT_LABELS = {"causal-pik": 2, "causal-pik-oracle": 2, "rbf": 2, "ssup": 2, "random": 2,
                   "causal-pik-paper": 1}
 

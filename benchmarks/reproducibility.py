@@ -8,11 +8,11 @@ solved at, and AUCCESS of the archived and the replayed episodes. Prints this ma
 :func:`~pik_kernel.bench.runner.platform_signature` and the environment variables that choose
 floating-point code paths, so probes are run by prefixing them:
 
-    nice -n 10 .venv/bin/python benchmarks/reproducibility.py --label causal-pik --seeds 0
-    OMP_NUM_THREADS=1 nice -n 10 .venv/bin/python benchmarks/reproducibility.py --seeds 0
-    ATEN_CPU_CAPABILITY=default nice -n 10 .venv/bin/python benchmarks/reproducibility.py
-    nice -n 10 .venv/bin/python benchmarks/reproducibility.py --torch-threads 2
-    MKL_CBWR=AUTO .venv/bin/python benchmarks/reproducibility.py --ops  # digests of kernels
+    nice -n 10 .venv/bin/python -m benchmarks.reproducibility --label causal-pik --seeds 0
+    OMP_NUM_THREADS=1 nice -n 10 .venv/bin/python -m benchmarks.reproducibility --seeds 0
+    ATEN_CPU_CAPABILITY=default nice -n 10 .venv/bin/python -m benchmarks.reproducibility
+    nice -n 10 .venv/bin/python -m benchmarks.reproducibility --torch-threads 2
+    MKL_CBWR=AUTO .venv/bin/python -m benchmarks.reproducibility --ops  # digests of kernels
 
 Exits 0 whatever it finds: differences are the measurement here, not a failure.
 """
@@ -30,7 +30,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-ARCHIVE = Path(__file__).resolve().parents[1] / "docs" / "results"
+from pik_kernel.bench.manifest import RESULTS_DIR as ARCHIVE
+
 # Environment variables that choose a numeric library's code path or thread count.
 PATH_VARIABLES = ("OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_CBWR",
                   "ATEN_CPU_CAPABILITY", "NPY_DISABLE_CPU_FEATURES", "GLIBC_TUNABLES")
@@ -101,7 +102,7 @@ def replay_episode(record: Mapping[str, Any], torch_threads: int | None = None) 
         torch_threads: if given, the agent's ``gp.torch_threads`` for the replay (a probe of
             torch's intra-op threads; agents without a GP ignore it).
     """
-    from pik_kernel.bench.levels import DEFAULT_FAMILY, load_level
+    from pik_kernel.bench.levels import DEFAULT_FAMILY, load_puzzle
     from pik_kernel.bench.registry import make_agent
     from pik_kernel.bench.reproduce import _pin_simulator_effects  # the replay's own rule
 
@@ -113,7 +114,7 @@ def replay_episode(record: Mapping[str, Any], torch_threads: int | None = None) 
     if torch_threads is not None and hasattr(config, "gp"):
         agent.config = dataclasses.replace(
             config, gp=dataclasses.replace(config.gp, torch_threads=torch_threads))
-    puzzle = load_level(record.get("puzzle_file") or record["puzzle"],
+    puzzle = load_puzzle(record.get("puzzle_file") or record["puzzle"],
                         record.get("family", DEFAULT_FAMILY))
     new = agent.solve(puzzle, record["max_attempts"], record["seed"]).to_dict()["attempts"]
     old = record["attempts"]

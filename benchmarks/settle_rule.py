@@ -1,6 +1,6 @@
 """What stopping still mental rollouts early (``SettleRule``) saves, and what it changes.
 
-    python benchmarks/settle_rule.py [--levels all] [--actions 8] [--samples 3]
+    python -m benchmarks.settle_rule [--levels all] [--actions 8] [--samples 3]
 
 For each level, ``--actions`` actions the Causal-PIK agent actually executed (the first runs
 of ``docs/results/vt-causal-pik-first10.jsonl.gz``: candidates it judged good, about half of
@@ -15,25 +15,24 @@ from __future__ import annotations
 
 import argparse
 import time
-from pathlib import Path
 
 import numpy as np
 
 from pik_kernel.agents.bo_config import CausalPIKConfig
 from pik_kernel.agents.mental import mental_noise
 from pik_kernel.bench import attempt_action, read_results, resolve_levels
+from pik_kernel.bench.manifest import RESULTS_DIR as ARCHIVE
 from puzzles.families.vt.library import load_puzzle
 from puzzles.noise import MentalSimulator
 from puzzles.rollout import SettleRule
 from puzzles.score import score
 
-ARCHIVE = (Path(__file__).resolve().parents[1] / "docs" / "results"
-           / "vt-causal-pik-first10.jsonl.gz")
+EXECUTED = ARCHIVE / "vt-causal-pik-first10.jsonl.gz"
 
 
 def executed_actions(level: str, n: int) -> list[tuple[str, float, float]]:
     """The first ``n`` actions the archived Causal-PIK runs executed on ``level``."""
-    out = [(act["tool"], act["x"], act["y"]) for row in read_results(ARCHIVE)
+    out = [(act["tool"], act["x"], act["y"]) for row in read_results(EXECUTED)
            if row["puzzle"] == level for act in map(attempt_action, row["attempts"])]
     return out[:n]
 

@@ -11,7 +11,7 @@ For each original level it times, side by side in one process:
 Placements are the legal ones of ``vt-outcomes/dev.csv`` when the reference data is present,
 otherwise seeded random legal placements.
 
-    python benchmarks/speed.py [--repeats 3] [--plot docs/img/speed.png]
+    python -m benchmarks.speed [--repeats 3] [--plot docs/img/speed.png]
 """
 
 from __future__ import annotations
@@ -24,8 +24,9 @@ from collections import defaultdict
 
 import numpy as np
 
-from puzzles.families.vt.library import ORIGINAL_LEVELS, load_puzzle, reference_dir
-from puzzles.rollout import simulate
+from benchmarks.common import levels
+from puzzles.families.vt.library import load_puzzle, reference_dir
+from puzzles.stepping import simulate
 
 
 def placements(level: str, puzzle, n: int = 20, seed: int = 0) -> list[tuple[str, float, float]]:
@@ -98,7 +99,7 @@ def main() -> None:
     totals = defaultdict(float)
     count = 0
     rows = []
-    for level in ORIGINAL_LEVELS:
+    for level in levels():
         puzzle = load_puzzle(level)
         acts = with_steps(puzzle, placements(level, puzzle))
         tb, tf, to = timed((bare, full, ours), puzzle, acts, args.repeats)

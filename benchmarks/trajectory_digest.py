@@ -3,7 +3,7 @@
 Runs 15 seeded random placements on each original level and hashes the recorded positions and
 angles of the legal ones. Run it under several pymunk releases (see docs/engine.md):
 
-    python benchmarks/trajectory_digest.py
+    python -m benchmarks.trajectory_digest
 """
 
 import hashlib
@@ -11,14 +11,15 @@ import hashlib
 import numpy as np
 import pymunk
 
-from puzzles.families.vt.library import ORIGINAL_LEVELS, load_puzzle
+from benchmarks.common import levels
+from puzzles.families.vt.library import load_puzzle
 
 
 def main() -> None:
     digest = hashlib.sha256()
     rng = np.random.default_rng(1)
     legal = 0
-    for level in ORIGINAL_LEVELS:
+    for level in levels():
         puzzle = load_puzzle(level)
         for _ in range(15):
             r = puzzle.run((puzzle.tool_names[rng.integers(3)], *rng.uniform(1, 599, 2)))
