@@ -12,8 +12,8 @@ from pik_kernel.dynamics.data import NONE, DataConfig, _stamp, generate, load_pu
 from pik_kernel.dynamics.network import NetworkConfig
 from pik_kernel.dynamics.scene import puzzle_scene, tool_shape
 from pik_kernel.dynamics.train import (
-    FAMILY_DATA,
     TrainConfig,
+    family_data,
     load_training_set,
     per_template,
     train,
@@ -45,7 +45,7 @@ def test_vt_data_stamp_is_unchanged_by_the_new_settings():
     # VT's cached files stay valid: the fields added for PHYRE are not stamped at defaults.
     stamp = json.loads(_stamp(DataConfig()))
     assert not {"stride", "solve_share", "solve_tries", "solve_spread"} & set(stamp)
-    assert json.loads(_stamp(FAMILY_DATA["phyre"]))["stride"] == 6
+    assert json.loads(_stamp(family_data("phyre")))["stride"] == 6
 
 
 def test_phyre_data_has_the_solving_mix_on_a_0_1_s_grid(tiny):

@@ -3,6 +3,8 @@
 import json
 
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from ramp_family import FAMILY as RAMP
 from ramp_family import Drop
 from typer.testing import CliRunner
@@ -101,3 +103,66 @@ def test_pik_bench_family_errors_are_one_line(tmp_path, ramp):
     records = run_benchmark("random", "train", 1, tmp_path / "t.jsonl", family="ramp",
                             n_jobs=1, progress=False)
     assert sorted(r["puzzle"] for r in records) == ["Ramp_high", "Ramp_low"]
+
+
+# ---- what shared code asks a family: templates, sets, palette, training data ---------------
+def test_templates_of_each_family(ramp):
+    from puzzles.colors import VT_COLORS
+    from puzzles.families.phyre import PHYRE_COLORS
+
+    vt, phyre = get_family("vt"), get_family("phyre")
+    assert vt.templates()[:2] == ["Basic", "Bridge"] and len(vt.templates()) == 20
+    assert vt.template_of("Basic") == vt.template_of("Basic_Basic_20240419-224009") == "Basic"
+    assert vt.template_of("Nothing") is None and not vt.template_column
+    assert phyre.template_of("00007:008") == phyre.template_named("7") == "00007"
+    assert phyre.templates_text() == "00000 to 00024" and phyre.template_column
+    with pytest.raises(ValueError, match="no template '00099'; templates are 00000 to 00024"):
+        phyre.template_named("99")
+    with pytest.raises(ValueError, match="family 'ramp' has no templates"):
+        ramp.template_named("x")
+    assert dict(vt.sets) == {"original": "test", "variations": "train"} and not phyre.sets
+    assert vt.palette is VT_COLORS and ramp.palette is VT_COLORS and phyre.palette is PHYRE_COLORS
+
+
+def test_training_data_is_the_family_s_settings_over_the_defaults(ramp):
+    from pik_kernel.dynamics.data import DataConfig
+    from pik_kernel.dynamics.train import family_data
+
+    assert family_data("phyre") == DataConfig(actions=200, stride=6, solve_share=0.3)
+    assert family_data("vt") == family_data(ramp) == DataConfig()
+    odd = type(ramp)()
+    odd.training_data = {"actions": 10, "strides": 2}
+    with pytest.raises(ValueError, match=r"family 'ramp': training_data has no DataConfig "
+                                         r"field\(s\) \['strides'\]"):
+        family_data(odd)
+
+
+def test_action_spaces_describe_and_parse_their_actions(ramp):
+    from puzzles import Action, ActionError, load_puzzle
+    from puzzles.families.phyre import BallAction
+
+    tools = load_puzzle("Basic").action_space
+    ball = load_puzzle("phyre:00007:008").action_space
+    drop = ramp.load_puzzle(ramp.puzzle_names()[0]).action_space
+    assert tools.parse("obj1, 90 400") == Action("obj1", 90.0, 400.0)
+    assert ball.parse("0.5,0.8,0.3") == BallAction(0.5, 0.8, 0.3)
+    assert tools.describe()["form"].startswith("TOOL,X,Y: a tool of obj1, obj2, obj3")
+    assert [c["name"] for c in ball.describe()["columns"]] == ["x", "y", "r"]
+    assert tools.describe()["columns"][1] == {"name": "y", "lower": 0.0, "upper": 600.0}
+    assert drop.describe()["form"] == f"{drop.dim} values separated by commas"
+    for space, text, message in [(ball, "0.5,inf,0.5", "'inf' is not a finite number"),
+                                 (ball, " , ", "no values"), (ball, "0.5,0.5", "not a ball"),
+                                 (tools, "obj9,1,2", "no tool 'obj9'")]:
+        with pytest.raises(ActionError, match=message):
+            space.parse(text)
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.lists(st.floats(allow_nan=False, allow_infinity=False), min_size=3, max_size=3),
+       st.sampled_from([",", " ", ", "]))
+def test_parse_reads_back_any_finite_ball_action(values, sep):
+    from puzzles import load_puzzle
+    from puzzles.families.phyre import BallAction
+
+    space = load_puzzle("phyre:00007:008").action_space
+    assert space.parse(sep.join(repr(v) for v in values)) == BallAction(*values)

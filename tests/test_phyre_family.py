@@ -17,11 +17,12 @@ from typer.testing import CliRunner
 import puzzles
 from puzzles.actions import Placement
 from puzzles.cli import EXIT_ILLEGAL, EXIT_USAGE, app
+from puzzles.colors import VT_COLORS
 from puzzles.families import FAMILIES, UnknownPuzzleError, get_family
-from puzzles.families.phyre import BallAction, BallSpace
+from puzzles.families.phyre import PHYRE_COLORS, BallAction, BallSpace
 from puzzles.families.phyre.actions import _outline
 from puzzles.families.phyre.tasks import split_tasks, task_ids, templates
-from puzzles.render import PHYRE_COLORS, VT_COLORS, draw_scene, palette_of, render_rollout
+from puzzles.render import draw_scene, palette_of, render_rollout
 
 runner = CliRunner()
 FAMILY = get_family("phyre")

@@ -11,16 +11,10 @@ from PIL import Image
 from typer.testing import CliRunner
 
 from puzzles.cli import app
+from puzzles.colors import to_rgba
 from puzzles.families.vt.format import write_vt_level
 from puzzles.families.vt.library import load_puzzle
-from puzzles.render import (
-    draw_scene,
-    draw_tools,
-    render_puzzle,
-    render_rollout,
-    rollout_frames,
-    to_rgba,
-)
+from puzzles.render import draw_scene, draw_tools, render_puzzle, render_rollout, rollout_frames
 from puzzles.spec import save_spec
 
 runner = CliRunner()

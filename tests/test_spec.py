@@ -151,3 +151,38 @@ def test_shape_bounds_and_maps():
     ball = spec.object("Ball")
     assert ball.bounds() == (ball.center[0] - ball.radius, ball.center[0] + ball.radius,
                              ball.center[1] - ball.radius, ball.center[1] + ball.radius)
+
+
+def test_loading_a_spec_loads_neither_the_renderer_nor_pillow():
+    import subprocess
+    import sys
+
+    code = ("import sys; from puzzles.spec import parse_spec; "
+            "from puzzles.families.vt.library import load_puzzle_spec; load_puzzle_spec('Basic'); "
+            "print(sorted(m for m in sys.modules if m == 'PIL' or m == 'puzzles.render'))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "[]"
+
+
+@settings(max_examples=50, deadline=None)
+@given(st.tuples(*[st.integers(0, 255)] * 3) | st.tuples(*[st.integers(0, 255)] * 4),
+       st.floats(0.0, 1.0))
+def test_any_rgb_tuple_is_a_colour_and_alpha_scales_it(rgb, alpha):
+    from puzzles.colors import check_color, to_rgba
+
+    assert check_color(rgb) == rgb
+    r, g, b, a = to_rgba(rgb, alpha)
+    assert (r, g, b) == rgb[:3] and a == round((rgb[3] if len(rgb) == 4 else 255) * alpha)
+
+
+def test_colour_words_pillow_names_and_unknown_colours():
+    from puzzles.colors import VT_COLORS, check_color, to_rgba
+
+    assert all(to_rgba(word)[:3] == rgb for word, rgb in VT_COLORS.items())
+    assert to_rgba("#102030") == (16, 32, 48, 255) and to_rgba("none") is None
+    with pytest.raises(ValueError, match="unknown colour 'chartreusy'"):
+        check_color("chartreusy")
+    with pytest.raises(PuzzleFormatError, match="color"):
+        spec = json.loads(load_puzzle_spec("Basic").to_json())
+        spec["objects"][0]["color"] = "chartreusy"
+        parse_spec(spec)

@@ -10,11 +10,11 @@ from importlib import metadata as _metadata
 from puzzles.actions import Action, ActionError, ActionSpace, ToolPlacementSpace
 from puzzles.families import load_puzzle
 from puzzles.families.vt.format import from_vt_dict, load_vt_level, to_vt_dict, write_vt_level
-from puzzles.levels import level_files, load_level
+from puzzles.levels import level_files, load_level, load_spec
 from puzzles.physics import Physics, PlacementRule
 from puzzles.puzzle import Puzzle
 from puzzles.rollout import ILLEGAL, SOLVED, UNSOLVED, Rollout, Status
-from puzzles.spec import PuzzleFormatError, PuzzleSpec, load_spec, parse_spec, save_spec
+from puzzles.spec import PuzzleFormatError, PuzzleSpec, parse_spec, save_spec
 
 try:
     __version__ = _metadata.version("pik-kernel")  # the distribution that ships this package

@@ -44,8 +44,15 @@ from rich.console import Console
 from rich.table import Table
 
 from puzzles import __version__
-from puzzles.actions import ActionError, ActionSpace, Placement, ToolPlacementSpace
-from puzzles.families import FAMILIES, Family, UnknownPuzzleError, get_family
+from puzzles.actions import ActionError, Placement, ToolPlacementSpace
+from puzzles.families import (
+    DEFAULT_FAMILY,
+    Family,
+    UnknownPuzzleError,
+    get_family,
+    load_puzzle,
+    split_name,
+)
 from puzzles.levels import load_level
 from puzzles.paths import OutputPathError, check_output_file
 from puzzles.puzzle import Puzzle
@@ -100,8 +107,6 @@ def load_any_puzzle(name_or_path: str) -> Puzzle:
     Raises:
         CliError: no such puzzle or file, or the file is not a valid puzzle.
     """
-    from puzzles.families import load_puzzle
-
     path = Path(name_or_path)
     if path.suffix.lower() == ".json" or path.is_file():
         try:
@@ -109,9 +114,7 @@ def load_any_puzzle(name_or_path: str) -> Puzzle:
         except PuzzleFormatError as err:
             raise CliError(str(err)) from None
         if spec.physics is None:
-            from puzzles.families.vt.physics import VT_PHYSICS
-
-            spec = spec.model_copy(update={"physics": VT_PHYSICS})
+            spec = spec.model_copy(update={"physics": get_family(DEFAULT_FAMILY).physics})
         return Puzzle(spec)
     try:
         return load_puzzle(name_or_path)
@@ -129,10 +132,7 @@ def _puzzle_names(family: Family) -> list[str]:
 def _puzzle_hint(name: str) -> str:
     r"""Did-you-mean for an unknown puzzle name, among the puzzles of the family it names (a
     bare name: Virtual Tools'), spelled as :func:`puzzles.load_puzzle` takes them."""
-    from puzzles.families import DEFAULT_FAMILY
-
-    prefix, sep, rest = name.partition(":")
-    family_name, bare = (prefix, rest) if sep and prefix in FAMILIES else (DEFAULT_FAMILY, name)
+    family_name, bare = split_name(name)
     try:
         family = get_family(family_name)
     except ValueError:
@@ -158,60 +158,29 @@ def _goal_text(spec: PuzzleSpec) -> str:
     return f"{who} in {g.goal} ({g.duration:g} s)"
 
 
-def _templates(family: Family) -> list[str] | None:
-    r"""The templates of a family's puzzles (PHYRE's 25, Virtual Tools' 20 original levels,
-    whose variations are made from them), ``None`` for a family without."""
-    if family.name == "phyre":
-        from puzzles.families.phyre.tasks import templates
-
-        return templates()
-    if family.name == "vt":
-        from puzzles.families.vt.library import ORIGINAL_LEVELS
-
-        return list(ORIGINAL_LEVELS)
-    return None
-
-
-def _template_of(family: Family, name: str) -> str | None:
-    r"""The template of a puzzle name (PHYRE ``"00007:008"``: ``"00007"``; a Virtual Tools
-    variation ``"Basic_Basic_..."`` and ``"Basic"`` itself: ``"Basic"``)."""
-    if family.name == "phyre":
-        return name.partition(":")[0]
-    if family.name == "vt":
-        for level in _templates(family) or []:
-            if name == level or name.startswith(f"{level}_{level}_"):
-                return level
-    return None
-
-
 def _qualified(family: Family, name: str) -> str:
-    r"""The name :func:`puzzles.load_puzzle` takes (Virtual Tools' bare)."""
-    from puzzles.families import DEFAULT_FAMILY
-
-    if family.name == DEFAULT_FAMILY or name.startswith(f"{family.name}:"):
+    r"""The name :func:`puzzles.load_puzzle` takes (bare where a bare name is this family's:
+    Virtual Tools')."""
+    if name.startswith(f"{family.name}:") or split_name(name) == (family.name, name):
         return name
     return f"{family.name}:{name}"
 
 
 def _list_names(family: Family, set_name: str | None, split: str | None) -> tuple[str, list[str]]:
-    r"""The title and the puzzle names of ``list``'s options."""
+    r"""The title and the puzzle names of ``list``'s options (by default the family's first
+    set, else its ``all`` split, else its test split)."""
+    if set_name is not None and split is not None:
+        raise _fail("give --set or --split, not both")
+    if set_name is None and split is None and family.sets:
+        set_name = next(iter(family.sets))
     if set_name is not None:
-        if split is not None:
-            raise _fail("give --set or --split, not both")
-        if family.name != "vt":
-            raise _fail(f"--set names Virtual Tools' sets (original, variations); family "
-                        f"{family.name!r} has splits: use --split (e.g. {family.test_split})")
-        from puzzles.families.vt.library import list_puzzles
-
-        try:
-            return f"{set_name} puzzles", list_puzzles(set_name)
-        except ValueError as err:
-            raise _fail(str(err)) from None
+        if not family.sets:
+            raise _fail(f"family {family.name!r} has no sets (--set); use --split (e.g. "
+                        f"{family.test_split})")
+        if set_name not in family.sets:
+            raise _fail(f"unknown puzzle set {set_name!r}; sets are {tuple(family.sets)}")
+        return f"{set_name} puzzles", family.puzzle_names(family.sets[set_name])
     if split is None:
-        if family.name == "vt":
-            from puzzles.families.vt.library import list_puzzles
-
-            return "original puzzles", list_puzzles("original")
         split = "all" if "all" in family.splits else family.test_split
     try:
         return f"{family.name} {split} puzzles", family.puzzle_names(split)
@@ -220,17 +189,12 @@ def _list_names(family: Family, set_name: str | None, split: str | None) -> tupl
 
 
 def _template_filter(family: Family, template: str) -> str:
-    r"""The template ``--template`` names (PHYRE's zero-padded: ``7`` is ``00007``)."""
-    known = _templates(family)
-    if known is None:
-        raise _fail(f"family {family.name!r} has no templates")
-    if family.name == "phyre" and template.isdigit():
-        template = template.zfill(5)
-    if template not in known:
-        listed = f"{known[0]} to {known[-1]}" if family.name == "phyre" else ", ".join(known)
-        raise _fail(f"family {family.name!r} has no template {template!r}; templates are "
-                    f"{listed}")
-    return template
+    r"""The template ``--template`` names (:meth:`Family.template_named
+    <puzzles.families.base.Family.template_named>`), or a one-line failure."""
+    try:
+        return family.template_named(template)
+    except ValueError as err:
+        raise _fail(str(err)) from None
 
 
 @app.command("list")
@@ -255,14 +219,14 @@ def list_cmd(
     title, names = _list_names(family, set_name, split)
     if template is not None:
         template = _template_filter(family, template)
-        names = [n for n in names if _template_of(family, n) == template]
+        names = [n for n in names if family.template_of(n) == template]
         title += f" of template {template}"
     if plain:
         for n in names:
             typer.echo(_qualified(family, n))
         return
     specs = [family.load_puzzle(n).spec for n in names]
-    templated = family.name != "vt" and _templates(family) is not None
+    templated = family.template_column and bool(family.templates())
     tools = any(spec.tools for spec in specs) or not specs
     table = Table(title=f"{title} ({len(names)})")
     for col in ("name", "template" * templated, "dynamic", "goal", "tools" * tools):
@@ -270,7 +234,7 @@ def list_cmd(
             table.add_column(col, no_wrap=col == "name")
     for n, spec in zip(names, specs, strict=True):
         dyn = sum(1 for o in spec.objects if getattr(o, "dynamic", False))
-        row = [_qualified(family, n), *[_template_of(family, n)] * templated, str(dyn),
+        row = [_qualified(family, n), *[family.template_of(n)] * templated, str(dyn),
                _goal_text(spec), *[", ".join(spec.tool_names)] * tools]
         table.add_row(*row)
     Console(soft_wrap=False).print(table)
@@ -316,45 +280,14 @@ def _gif_format(path: Path) -> None:
         raise ValueError(f"{path}: the animation is a GIF; name the file *.gif")
 
 
-def _action_form(space: ActionSpace) -> str:
-    r"""How ``--action`` spells an action of ``space``."""
-    from puzzles.families.phyre.actions import BallSpace
-
-    if isinstance(space, BallSpace):
-        return "X,Y,R: the ball's centre and radius as values in [0, 1], e.g. 0.5,0.8,0.3"
-    if isinstance(space, ToolPlacementSpace):
-        return (f"TOOL,X,Y: a tool of {', '.join(space.puzzle.tool_names)} and a point in "
-                "pixels, y up, e.g. obj1,90,400")
-    return f"{space.dim} values separated by commas"
-
-
-def _parse_values(text: str) -> tuple:
-    r"""``"0.5, 0.8 0.3"`` as ``(0.5, 0.8, 0.3)``: values separated by commas or spaces, numbers
-    as floats and the rest as words; ``ValueError`` for none or a non-finite number."""
-    values: list[float | str] = []
-    for item in (t for t in re.split(r"[,\s]+", text.strip()) if t):
-        try:
-            number = float(item)
-        except ValueError:
-            values.append(item)
-            continue
-        if not math.isfinite(number):
-            raise ValueError(f"{item!r} is not a finite number")
-        values.append(number)
-    if not values:
-        raise ValueError("no values")
-    return tuple(values)
-
-
 def _parsed_action(p: Puzzle, text: str):
-    r"""The action of ``--action``, or a one-line usage failure (exit code 2) that says how the
-    puzzle's actions are spelled."""
-    space = p.action_space
+    r"""The action of ``--action`` (:meth:`~puzzles.actions.ActionSpace.parse`), or a one-line
+    usage failure (exit code 2) that says how the puzzle's actions are spelled."""
     try:
-        return p.check_action(_parse_values(text))
-    except (ValueError, ActionError) as err:
-        raise _fail(f"--action {text!r}: {err}; {p.name} takes {_action_form(space)}",
-                    EXIT_USAGE) from None
+        return p.action_space.parse(text)
+    except ActionError as err:
+        raise _fail(f"--action {text!r}: {err}; {p.name} takes "
+                    f"{p.action_space.describe()['form']}", EXIT_USAGE) from None
 
 
 def _checked_action(p: Puzzle, tool: str | None, at: tuple[float, float] | None,
@@ -369,7 +302,7 @@ def _checked_action(p: Puzzle, tool: str | None, at: tuple[float, float] | None,
         return None
     if not isinstance(p.action_space, ToolPlacementSpace):
         raise _fail(f"{p.name} has no tools: give its action as --action "
-                    f"{_action_form(p.action_space)}")
+                    f"{p.action_space.describe()['form']}")
     if tool is None or at is None:
         raise _fail("give both --tool NAME and --at X Y")
     x, y = at

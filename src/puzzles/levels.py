@@ -3,8 +3,9 @@ r"""Level files in either format, told apart by their keys.
 A level file is a JSON file in the project's format (:mod:`puzzles.spec`, what
 :func:`~puzzles.spec.save_spec` writes and what the library stores) or in the original Virtual
 Tools format (:mod:`puzzles.families.vt.format`, what :func:`~puzzles.families.vt.format.
-write_vt_level` writes). :func:`load_level` reads either; the `puzzles` and `pik-bench`
-commands read level files through it.
+write_vt_level` writes). :func:`load_level` reads either, telling them apart
+(:func:`level_format`); the `puzzles` and `pik-bench` commands read level files through it.
+:func:`load_spec` reads the project's format only.
 
 Example::
 
@@ -23,7 +24,7 @@ from puzzles.families.vt.format import from_vt_dict, is_vt_level
 from puzzles.spec import PuzzleFormatError, PuzzleSpec, parse_spec, read_json
 
 __all__ = ["PROJECT_FORMAT", "VT_FORMAT", "level_files", "level_format", "load_level",
-           "one_line"]
+           "load_spec", "one_line"]
 
 PROJECT_FORMAT = "the project's format"
 VT_FORMAT = "the Virtual Tools format"
@@ -67,6 +68,21 @@ def load_level(path: str | Path, name: str | None = None) -> PuzzleSpec:
     except PuzzleFormatError as err:
         raise PuzzleFormatError(one_line(err)) from None
     return spec if name is None else spec.model_copy(update={"name": name})
+
+
+def load_spec(path: str | Path) -> PuzzleSpec:
+    r"""The puzzle in a file of the project's format (:func:`~puzzles.spec.parse_spec`).
+
+    Raises:
+        PuzzleFormatError: no such file, not JSON, a Virtual Tools level (said so, rather than
+            its keys listed as unknown fields: :func:`load_level` reads either format), or not
+            a valid puzzle (naming the file and the fields).
+    """
+    data = read_json(path)
+    if is_vt_level(data):
+        raise PuzzleFormatError(f"{path}: this is a Virtual Tools level; use "
+                                "load_vt_level/load_level")
+    return parse_spec(data, source=str(path))
 
 
 def level_files(path: str | Path) -> list[Path]:

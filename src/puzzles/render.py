@@ -7,10 +7,11 @@ is ``y`` up; images are ``y`` down, so a world point ``(x, y)`` lands on pixel
 ``(x * scale, (height - y) * scale)``.
 
 Colours are colour words looked up in a *palette*, any other colour name Pillow knows, or
-RGB(A) tuples; ``"none"`` is not drawn. The palette is the puzzle's family's
-(:func:`palette_of`): Virtual Tools' words are the pygame colours the reference engine draws with
-(:data:`VT_COLORS`: ``"green"`` is ``(0, 255, 0)``, ``"grey"`` is ``(190, 190, 190)``), a PHYRE
-task's are PHYRE's own (:data:`PHYRE_COLORS`, those of ``phyre.vis``). A placed tool is drawn
+RGB(A) tuples; ``"none"`` is not drawn (:mod:`puzzles.colors`). The palette is the puzzle's
+family's (:func:`palette_of`): Virtual Tools' words are the pygame colours the reference engine
+draws with (:data:`~puzzles.colors.VT_COLORS`: ``"green"`` is ``(0, 255, 0)``, ``"grey"`` is
+``(190, 190, 190)``), a PHYRE task's are PHYRE's own
+(:data:`~puzzles.families.phyre.PHYRE_COLORS`, those of ``phyre.vis``). A placed tool is drawn
 blue; a placed disc (a PHYRE ball, :attr:`Placement.radius <puzzles.actions.Placement.radius>`
 set) is drawn as a circle in the palette's red.
 """
@@ -24,51 +25,19 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from PIL import Image, ImageColor, ImageDraw, ImageFont
+from PIL import Image, ImageDraw, ImageFont
 
 from puzzles import geometry
 from puzzles.actions import Action, Placement
+from puzzles.colors import RGBA, VT_COLORS, Palette, to_rgba
 from puzzles.physics import Physics
 from puzzles.puzzle import Puzzle
 from puzzles.rollout import Rollout
 from puzzles.spec import PuzzleSpec
 from puzzles.world import Simulation
 
-RGBA = tuple[int, int, int, int]
 Pose = tuple[float, float, float]
 ToolArg = tuple[Any, float, float] | tuple[Any, float, float, float] | Placement
-Palette = Mapping[str, tuple[int, int, int]]
-
-#: The reference engine's colours (pygame's named colours) for the words level files use.
-VT_COLORS: dict[str, tuple[int, int, int]] = {
-    "black": (0, 0, 0),
-    "white": (255, 255, 255),
-    "red": (255, 0, 0),
-    "green": (0, 255, 0),
-    "blue": (0, 0, 255),
-    "yellow": (255, 255, 0),
-    "purple": (160, 32, 240),
-    "orange": (255, 165, 0),
-    "grey": (190, 190, 190),
-    "gray": (190, 190, 190),
-    "lightgrey": (211, 211, 211),
-    "lightgray": (211, 211, 211),
-    "darkgrey": (169, 169, 169),
-    "darkgray": (169, 169, 169),
-}
-#: PHYRE's colours (``phyre/vis.py``, ``WAD_COLORS``) for the colour names of its objects.
-PHYRE_COLORS: dict[str, tuple[int, int, int]] = {
-    "white": (255, 255, 255),
-    "red": (0xF3, 0x4F, 0x46),
-    "green": (0x6B, 0xCE, 0xBB),
-    "blue": (0x18, 0x77, 0xF2),
-    "purple": (0x4B, 0x4A, 0xA4),
-    "gray": (0xB9, 0xCA, 0xD2),
-    "grey": (0xB9, 0xCA, 0xD2),
-    "black": (0, 0, 0),
-}
-#: The palette of each family whose puzzles are named ``"family:..."`` (the rest: VT's).
-FAMILY_PALETTES: dict[str, Palette] = {"phyre": PHYRE_COLORS}
 BACKGROUND = (255, 255, 255)
 TOOL_COLOR = "blue"
 DISC_COLOR = "red"  # a placed disc, in the palette's red
@@ -77,45 +46,11 @@ ZONE_COLOR = (211, 211, 211, 150)  # no-placement zones: light grey, translucent
 
 
 def palette_of(puzzle: Puzzle | PuzzleSpec) -> Palette:
-    r"""The colour words of a puzzle's family: :data:`FAMILY_PALETTES` by the prefix of its
-    name (``"phyre:00007:008"``: :data:`PHYRE_COLORS`), else :data:`VT_COLORS`."""
-    prefix, sep, _ = _spec_of(puzzle).name.partition(":")
-    return FAMILY_PALETTES.get(prefix, VT_COLORS) if sep else VT_COLORS
-
-
-def to_rgba(color: Any, alpha: float = 1.0, palette: Palette | None = None) -> RGBA | None:
-    r"""An RGBA tuple for a colour word or RGB(A) tuple, ``None`` for ``"none"``/``None``.
-
-    Args:
-        color: a colour word of ``palette``, a Pillow colour name or an RGB(A) tuple.
-        alpha: opacity multiplier in ``[0, 1]``.
-        palette: colour words (default :data:`VT_COLORS`).
-    """
-    if color is None:
-        return None
-    if isinstance(color, str):
-        word = color.strip().lower()
-        if word in ("none", "", "transparent"):
-            return None
-        rgb = (VT_COLORS if palette is None else palette).get(word) or ImageColor.getrgb(word)
-    else:
-        rgb = tuple(int(c) for c in color)
-    a = rgb[3] if len(rgb) == 4 else 255
-    return (rgb[0], rgb[1], rgb[2], int(round(a * alpha)))
-
-
-def check_color(color: Any) -> Any:
-    r"""``color`` itself if :func:`to_rgba` can draw it (the check puzzle files get at load).
-
-    Raises:
-        ValueError: a colour drawing does not know (names it).
-    """
-    try:
-        to_rgba(color)
-    except (ValueError, TypeError, IndexError):
-        raise ValueError(f"unknown colour {color!r}: use a Virtual Tools colour word, a Pillow "
-                         "colour name ('#rrggbb' too), 'none' or an RGB(A) list") from None
-    return color
+    r"""The colour words of a puzzle's family (:attr:`Family.palette
+    <puzzles.families.base.Family.palette>`); :data:`~puzzles.colors.VT_COLORS` for a spec or
+    a puzzle of no family (a level file)."""
+    family = getattr(puzzle, "family", None)
+    return VT_COLORS if family is None else family.palette
 
 
 def _lighter(c: RGBA) -> RGBA:
@@ -145,7 +80,7 @@ class _SceneGeometry:
     def __init__(self, spec: PuzzleSpec, physics: Physics | None = None, tool_parts=None,
                  tool_at=None, tool_color=TOOL_COLOR, palette=None, tool_radius=None):
         self.spec = spec
-        palette = palette_of(spec) if palette is None else palette
+        palette = VT_COLORS if palette is None else palette
 
         def rgba(color, alpha=1.0):
             return to_rgba(color, alpha, palette)
@@ -338,6 +273,7 @@ def draw_scene(spec: Puzzle | PuzzleSpec, poses: Mapping[str, Sequence[float]] |
     Returns:
         An RGB image of ``round(width * scale) x round(height * scale)`` pixels.
     """
+    palette = palette_of(spec) if palette is None else palette
     spec, physics = _spec_of(spec), _physics_of(spec)
     tool_pose = None
     if tool is None:
@@ -545,6 +481,7 @@ def rollout_frames(puzzle: Puzzle | PuzzleSpec, rollout: Rollout, scale: float =
     Returns:
         The RGB frames.
     """
+    palette = palette_of(puzzle) if palette is None else palette
     spec, physics = _spec_of(puzzle), _physics_of(puzzle)
     every = frame_every(puzzle) if every is None else every
     placed = _placement(puzzle, rollout.action)

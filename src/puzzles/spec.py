@@ -3,7 +3,8 @@
 A puzzle is a world (size, gravity, physics step, material defaults), optionally the physics it
 runs under (:class:`~puzzles.physics.Physics`), an ordered list of objects, no-placement zones, a
 goal condition and its tools. Loading validates every field; errors name the file and the field
-(see :func:`load_spec`). The format is documented in ``docs/format.md``.
+(see :func:`parse_spec`; files: :func:`puzzles.levels.load_spec`). The format is documented in
+``docs/format.md``.
 
 Every number that reaches the physics engine is finite and within the bounds below
 (``docs/format.md``, "Bounds"): Chipmunk aborts the interpreter on a mass or moment that is not
@@ -33,6 +34,7 @@ from pydantic import (
 )
 
 from puzzles import geometry
+from puzzles.colors import check_color
 from puzzles.physics import Physics
 
 MAX_COORDINATE = 1e6
@@ -57,17 +59,10 @@ Elasticity = Annotated[float, Field(ge=0, le=MAX_ELASTICITY, allow_inf_nan=False
 Channel = Annotated[int, Field(ge=0, le=255)]
 
 
-def _drawable_color(color: Any) -> Any:
-    # Imported here: the renderer imports this module (and Pillow); the check is the one drawing
-    # applies, so that a colour that loads is a colour that draws.
-    from puzzles.render import check_color
-
-    return check_color(color)
-
-
+# the check drawing applies (puzzles.colors), so that a colour that loads is a colour that draws
 Color = Annotated[
     Union[str, tuple[Channel, Channel, Channel], tuple[Channel, Channel, Channel, Channel]],  # noqa: UP007 (pydantic)
-    AfterValidator(_drawable_color),
+    AfterValidator(check_color),
 ]
 
 
@@ -480,17 +475,6 @@ def read_json(path: str | Path) -> dict:
         raise PuzzleFormatError(f"{path}: no such file") from None
     except json.JSONDecodeError as err:
         raise PuzzleFormatError(f"{path}: not valid JSON ({err})") from None
-
-
-def load_spec(path: str | Path) -> PuzzleSpec:
-    """Load a puzzle file in the project's format (a Virtual Tools level file is refused)."""
-    from puzzles.families.vt.format import is_vt_level  # imports this module
-
-    data = read_json(path)
-    if is_vt_level(data):  # say so, rather than list its keys as unknown fields
-        raise PuzzleFormatError(f"{path}: this is a Virtual Tools level; use "
-                                "load_vt_level/load_level")
-    return parse_spec(data, source=str(path))
 
 
 def save_spec(spec: PuzzleSpec, path: str | Path) -> None:

@@ -395,13 +395,16 @@ def train_dynamics(
     r"""Train the dynamics network behind the default effect model (data generated first)."""
     from dataclasses import replace
 
-    from pik_kernel.dynamics.data import DataConfig, default_cache
-    from pik_kernel.dynamics.train import FAMILY_DATA, TrainConfig, train_family
+    from pik_kernel.dynamics.data import default_cache
+    from pik_kernel.dynamics.train import TrainConfig, family_data, train_family
     from pik_kernel.dynamics.weights import weights_name
 
     if jobs == 0:
         raise _fail("--jobs must be a positive number of processes or -1 (all cores)")
-    data = FAMILY_DATA.get(family, DataConfig())
+    try:
+        data = family_data(family)
+    except ValueError as err:
+        raise _fail(str(err)) from None
     given = {"actions": actions, "stride": stride, "solve_share": solve_share,
              "solve_tries": solve_tries, "none_share": none_share}
     data = replace(data, **{k: v for k, v in given.items() if v is not None})

@@ -17,7 +17,7 @@ from __future__ import annotations
 import json
 import time
 from collections.abc import Sequence
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, fields
 from pathlib import Path
 
 import numpy as np
@@ -26,18 +26,27 @@ import torch
 from pik_kernel.dynamics.data import DataConfig, PuzzleData, load_puzzle_data, stack
 from pik_kernel.dynamics.network import UNIT, DynamicsNetwork, NetworkConfig
 from pik_kernel.dynamics.scene import SceneBank, ToolShape, puzzle_scene, tool_shape
-from puzzles.families import get_family
+from puzzles.families import Family, get_family
 
-__all__ = ["FAMILY_DATA", "TrainConfig", "TrainingSet", "load_training_set", "per_template",
+__all__ = ["TrainConfig", "TrainingSet", "family_data", "load_training_set", "per_template",
            "train", "train_family", "validation_split"]
 
-FAMILY_DATA: dict[str, DataConfig] = {
-    "phyre": DataConfig(actions=200, stride=6, solve_share=0.3),
-}
-"""Families' default data settings where :class:`DataConfig`'s (VT's) do not fit. PHYRE: the
-paper's solving / failing / no-action mix (30 / 60 / 10%), 200 actions per task instead of the
-paper's 500 (this machine's budget), every 6th step of its 1/60 s clock stored (0.1 s, so that
-60 predicted steps are the effects' 6 s)."""
+
+def family_data(family: str | Family) -> DataConfig:
+    r"""The training-data settings of a family: its
+    :attr:`~puzzles.families.base.Family.training_data` over :class:`DataConfig`'s defaults.
+
+    Raises:
+        ValueError: an unknown family, or a setting :class:`DataConfig` does not have (named,
+            with the family).
+    """
+    fam = get_family(family)
+    known = {f.name for f in fields(DataConfig)}
+    unknown = sorted(set(fam.training_data) - known)
+    if unknown:
+        raise ValueError(f"family {fam.name!r}: training_data has no DataConfig field(s) "
+                         f"{unknown}; fields are {sorted(known)}")
+    return DataConfig(**fam.training_data)
 
 
 @dataclass(frozen=True)
@@ -330,8 +339,7 @@ def train_family(family: str, out: Path, cache: Path | None = None,
         family: a registered family; its training split is the data, never its test split.
         out: the training folder (a run started again on it resumes).
         cache: the data cache (default :func:`~pik_kernel.dynamics.data.default_cache`).
-        data_config: the action mix (default the family's :data:`FAMILY_DATA`, else
-            :class:`DataConfig`).
+        data_config: the action mix (default the family's, :func:`family_data`).
         network: the network's sizes.
         config: the optimisation.
         puzzles: use only the first ``puzzles`` training puzzles (a smoke run).
@@ -353,8 +361,8 @@ def train_family(family: str, out: Path, cache: Path | None = None,
     from pik_kernel.dynamics.data import default_cache, generate
     from pik_kernel.dynamics.weights import shipped_path, weights_name, write_checksum
 
-    data_config = data_config or FAMILY_DATA.get(family, DataConfig())
     fam = get_family(family)
+    data_config = data_config or family_data(fam)
     if split is None:
         if len(fam.splits) < 2:
             raise ValueError(f"family {family!r} has no training split (splits: {fam.splits})")

@@ -15,6 +15,7 @@ from types import MappingProxyType
 from typing import Any
 
 from puzzles.actions import ActionSpace, ToolPlacementSpace
+from puzzles.colors import VT_COLORS, Palette
 from puzzles.physics import Physics
 from puzzles.puzzle import Puzzle
 from puzzles.spec import PuzzleSpec
@@ -46,6 +47,16 @@ class Family(ABC):
         objective: how a rollout is scored (a name in :data:`puzzles.score.OBJECTIVES`):
             ``"paper"``, the Causal-PIK paper's score, or ``"hold"``, how long and how near
             the goal held.
+        palette: the RGB its puzzles' colour words are drawn in (:mod:`puzzles.colors`;
+            default the reference Virtual Tools engine's, :data:`~puzzles.colors.VT_COLORS`).
+        training_data: how training rollouts of the family's learned dynamics model are
+            drawn, as plain values: fields of ``pik_kernel``'s ``DataConfig`` over that
+            class's defaults (e.g. ``{"actions": 200, "stride": 6}``). Empty: those defaults.
+        sets: named sets of its puzzles, each the name of one of :attr:`splits` (Virtual
+            Tools: ``{"original": "test", "variations": "train"}``); the first is what
+            ``puzzles list`` shows by default. Empty: the family is listed by split.
+        template_column: whether ``puzzles list`` shows each puzzle's template (see
+            :meth:`templates`) in a column of its own.
     """
 
     name: str
@@ -56,6 +67,10 @@ class Family(ABC):
     action_space: Callable[[Puzzle], ActionSpace] = ToolPlacementSpace
     effect_defaults: Mapping[str, Any] = MappingProxyType({})
     objective: str = "paper"
+    palette: Palette = VT_COLORS
+    training_data: Mapping[str, Any] = MappingProxyType({})
+    sets: Mapping[str, str] = MappingProxyType({})
+    template_column: bool = True
 
     def __repr__(self) -> str:
         return f"<family {self.name!r}: {self.description}>"
@@ -111,6 +126,32 @@ class Family(ABC):
         if fold is not None:
             raise ValueError(f"family {self.name!r} has no folds, got fold={fold!r}")
         return None
+
+    def templates(self) -> list[str]:
+        r"""The templates the family's puzzles are made from, in order (empty: none)."""
+        return []
+
+    def template_of(self, name: str) -> str | None:
+        r"""The template of puzzle ``name`` (one of :meth:`templates`), ``None`` for none."""
+        return None
+
+    def templates_text(self) -> str:
+        r"""The templates in one line, for listings and errors (here: all of them, by comma)."""
+        return ", ".join(self.templates())
+
+    def template_named(self, text: str) -> str:
+        r"""The template ``text`` names, as typed on a command line.
+
+        Raises:
+            ValueError: the family has no templates, or none of that name (the message names
+                the templates, :meth:`templates_text`).
+        """
+        if not self.templates():
+            raise ValueError(f"family {self.name!r} has no templates")
+        if text not in self.templates():
+            raise ValueError(f"family {self.name!r} has no template {text!r}; templates are "
+                             f"{self.templates_text()}")
+        return text
 
     def has_puzzle(self, name: str) -> bool:
         r"""Whether :meth:`load_puzzle` knows ``name``."""

@@ -25,9 +25,21 @@ from puzzles.families.phyre.actions import BallAction, BallSpace
 from puzzles.families.phyre.physics import PHYRE_PHYSICS, SCENE_SIZE
 from puzzles.puzzle import Puzzle
 
-__all__ = ["FAMILY", "PHYRE_PHYSICS", "BallAction", "BallSpace", "PhyreFamily"]
+__all__ = ["FAMILY", "PHYRE_COLORS", "PHYRE_PHYSICS", "BallAction", "BallSpace", "PhyreFamily"]
 
 MAX_ATTEMPTS = 100
+
+#: PHYRE's colours (``phyre/vis.py``, ``WAD_COLORS``) for the colour names of its objects.
+PHYRE_COLORS: dict[str, tuple[int, int, int]] = {
+    "white": (255, 255, 255),
+    "red": (0xF3, 0x4F, 0x46),
+    "green": (0x6B, 0xCE, 0xBB),
+    "blue": (0x18, 0x77, 0xF2),
+    "purple": (0x4B, 0x4A, 0xA4),
+    "gray": (0xB9, 0xCA, 0xD2),
+    "grey": (0xB9, 0xCA, 0xD2),
+    "black": (0, 0, 0),
+}
 
 _PER_VT_PX = SCENE_SIZE / 600  # PHYRE's 256 px scene against Virtual Tools' 600 px
 
@@ -54,8 +66,31 @@ class PhyreFamily(Family):
     displacement that counts (``benchmarks/phyre_effects.py`` measures how many candidates
     have an effect under each choice, on a training fold)."""
 
+    palette = PHYRE_COLORS
+    training_data = MappingProxyType({"actions": 200, "stride": 6, "solve_share": 0.3})
+    r"""The paper's solving / failing / no-action mix (30 / 60 / 10%), 200 actions per task
+    instead of the paper's 500, and every 6th step of the 1/60 s clock stored (0.1 s, so that
+    60 predicted steps are the effects' 6 s)."""
+
     def split_names(self, split: str) -> list[str]:
         return tasks.split_tasks(split)
+
+    def templates(self) -> list[str]:
+        r"""The 25 BALL templates, ``"00000"`` to ``"00024"``."""
+        return tasks.templates()
+
+    def template_of(self, name: str) -> str | None:
+        r"""The template of task ``"TTTTT:NNN"``: ``"TTTTT"``."""
+        return name.partition(":")[0]
+
+    def templates_text(self) -> str:
+        r"""``"00000 to 00024"``."""
+        known = self.templates()
+        return f"{known[0]} to {known[-1]}"
+
+    def template_named(self, text: str) -> str:
+        r"""As :meth:`Family.template_named`, a number zero-padded (``7`` is ``"00007"``)."""
+        return super().template_named(text.zfill(5) if text.isdigit() else text)
 
     def model_split(self, name: str, fold: int | str | None = None) -> str:
         r"""The training split of a fold that holds task ``name`` out: fold ``fold`` (a

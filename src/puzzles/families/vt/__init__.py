@@ -2,14 +2,16 @@ r"""The Virtual Tools family (Allen, Smith & Tenenbaum 2020): 20 original levels
 207 variations of them to train on, three tools, 10 attempts.
 
 The folder holds what is particular to Virtual Tools: its level-file format
-(:mod:`~puzzles.families.vt.format`), the stored levels (:mod:`~puzzles.families.vt.library`),
-the variation templates and generator (:mod:`~puzzles.families.vt.variations`) and the game's
+(:mod:`~puzzles.families.vt.format`), the stored levels (:mod:`~puzzles.families.vt.library`;
+the variations among them were made by ``tools/vt_variations.py``, not shipped) and the game's
 physics (:mod:`~puzzles.families.vt.physics`). Its actions are the engine's tool placements
 (:class:`~puzzles.actions.ToolPlacementSpace`), sampled by SSUP's object prior
 (:mod:`puzzles.priors`).
 """
 
 from __future__ import annotations
+
+from types import MappingProxyType
 
 from puzzles.families.base import Family, UnknownPuzzleError
 from puzzles.families.vt import library
@@ -28,6 +30,20 @@ class VTFamily(Family):
     max_attempts = 10
     splits = ("test", "train")
     physics = VT_PHYSICS
+    sets = MappingProxyType({"original": "test", "variations": "train"})
+    template_column = False  # a variation's name begins with its level's
+
+    def templates(self) -> list[str]:
+        r"""The 20 original levels, whose variations are made from them."""
+        return list(library.ORIGINAL_LEVELS)
+
+    def template_of(self, name: str) -> str | None:
+        r"""The original level of ``name``: itself, or the level of a variation
+        ``"LEVEL_LEVEL_..."``."""
+        for level in library.ORIGINAL_LEVELS:
+            if name == level or name.startswith(f"{level}_{level}_"):
+                return level
+        return None
 
     def split_names(self, split: str) -> list[str]:
         return library.list_puzzles("original" if split == "test" else "variations")

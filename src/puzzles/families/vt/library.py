@@ -15,8 +15,9 @@ from functools import lru_cache
 from pathlib import Path
 
 from puzzles.families.vt.physics import VT_PHYSICS
+from puzzles.levels import load_spec
 from puzzles.puzzle import Puzzle
-from puzzles.spec import PuzzleSpec, load_spec
+from puzzles.spec import PuzzleSpec
 
 LIBRARY = Path(__file__).parent / "levels"
 """The library's folder; its files are in the project's format, not the Virtual Tools one."""
