@@ -6,14 +6,15 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import torch
-from hypothesis import given, settings
-from hypothesis import strategies as st
-from hypothesis.extra.numpy import arrays
 
 from pik_kernel.agents.bo_config import CandidateConfig, CausalPIKConfig, DeliberationConfig
 from pik_kernel.agents.causal_pik import oracle_causal_pik
-from pik_kernel.effects import EffectParams, SimulatorEffects, family_params, scaled_effects
-from pik_kernel.effects.network import effects_from_tracks
+from pik_kernel.effects import (
+    EffectParams,
+    SimulatorEffects,
+    effects_from_rollout,
+    family_params,
+)
 from pik_kernel.episode import run_episode
 from puzzles import Rollout, Status
 from puzzles.families import get_family
@@ -32,26 +33,15 @@ def _fake(c: np.ndarray, placed: bool = True) -> Rollout:
                    placed="PLACED" if placed else None)
 
 
-@settings(max_examples=60, deadline=None)
-@given(arrays(np.float64, (61, 3, 2), elements=st.floats(0, 600).map(lambda v: v * (v >= 1e-6))),
-       arrays(np.float64, (61, 3, 2), elements=st.floats(0, 600)), st.floats(20, 300),
-       st.floats(0, 20))
-def test_counterfactual_tracks_are_the_rollout_definition(c, b, threshold, min_change):
-    params = EffectParams(threshold=threshold, min_change=min_change, counterfactual=True)
-    expected = scaled_effects(_fake(c), ["o0", "o1"], params, baseline=_fake(b, placed=False))
-    got = effects_from_tracks(torch.tensor(c[None, :, :2]), torch.tensor(c[None, :, 2]), 0.1,
-                              params, baseline=torch.tensor(b[:, :2]))[0].numpy()
-    np.testing.assert_allclose(got, expected, atol=1e-9)
-
-
 def test_a_world_that_moves_alike_with_and_without_the_action_has_no_effect():
     c = np.cumsum(np.ones((61, 3, 2)), axis=0)  # everything drifts 1 px per step
     params = EffectParams(counterfactual=True, min_change=1.0)
-    assert np.any(scaled_effects(_fake(c), ["o0", "o1"], EffectParams(min_change=1.0)) != 0)
-    np.testing.assert_array_equal(
-        scaled_effects(_fake(c), ["o0", "o1"], params, baseline=_fake(c, placed=False)), 0.0)
+    assert torch.any(effects_from_rollout(_fake(c), ["o0", "o1"], EffectParams(min_change=1.0))
+                     != 0)
+    assert torch.all(effects_from_rollout(_fake(c), ["o0", "o1"], params,
+                                          baseline=_fake(c, placed=False)) == 0)
     with pytest.raises(ValueError, match="need the no-action rollout"):
-        scaled_effects(_fake(c), ["o0"], params)
+        effects_from_rollout(_fake(c), ["o0"], params)
 
 
 def test_phyre_effects_are_counterfactual_and_vt_keep_the_class_defaults():
@@ -79,7 +69,7 @@ def test_counterfactual_effects_separate_actions_that_change_nothing():
     # A real rollout is measured against the real no-action rollout.
     model = SimulatorEffects(puzzle)
     real = model.effects_of_rollout(puzzle.run(actions[0])).numpy()
-    np.testing.assert_allclose(real, model.effects_of([actions[0]])[0], atol=1e-9)
+    assert np.array_equal(real, model.effects_of([actions[0]])[0])
 
 
 def test_an_imagined_solution_is_executed_at_once():

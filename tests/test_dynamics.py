@@ -5,9 +5,6 @@ from dataclasses import replace
 import numpy as np
 import pytest
 import torch
-from hypothesis import given, settings
-from hypothesis import strategies as st
-from hypothesis.extra.numpy import arrays
 
 from pik_kernel.action_space import TensorActionSpace
 from pik_kernel.dynamics.data import DataConfig, generate, load_puzzle_data
@@ -15,11 +12,9 @@ from pik_kernel.dynamics.network import DynamicsNetwork, NetworkConfig
 from pik_kernel.dynamics.scene import SceneBank, puzzle_scene, tool_shape
 from pik_kernel.dynamics.train import TrainConfig, load_training_set, train, validation_split
 from pik_kernel.dynamics.weights import WeightsError, load_network, write_checksum
-from pik_kernel.effects import EffectParams, scaled_effects
-from pik_kernel.effects.network import NetworkEffects, effects_from_tracks
-from puzzles import Rollout
+from pik_kernel.effects import EffectParams, effects_from_rollout, effects_from_tracks
+from pik_kernel.effects.network import NetworkEffects
 from puzzles.families import get_family
-from puzzles.rollout import Status
 
 load_puzzle = get_family("vt").load_puzzle
 SMALL = NetworkConfig(hidden=16, rounds=1, k_static=4, steps=60)
@@ -39,31 +34,8 @@ def tiny_cache(tmp_path_factory):
     return cache, names
 
 
-def _fake_rollout(c: np.ndarray, angles: np.ndarray) -> Rollout:
-    T, n, _ = c.shape
-    boxes = np.concatenate([c - 5.0, c + 5.0], -1)
-    return Rollout(None, Status.UNSOLVED, names=[f"o{i}" for i in range(n - 1)] + ["PLACED"],
-                   times=np.arange(T) * 0.1, positions=c, angles=angles,
-                   velocities=np.zeros_like(c), boxes=boxes, placed="PLACED")
-
-
-# Coordinates under 1e-6 px are drawn as 0: below about 1e-154 a squared distance underflows,
-# and torch's norm (which avoids that) and numpy's (which does not) then find different closest
-# approaches. No rollout has such coordinates.
-@settings(max_examples=60, deadline=None)
-@given(arrays(np.float64, (61, 3, 2), elements=st.floats(0, 600).map(lambda v: v * (v >= 1e-6))),
-       arrays(np.float64, (61, 3), elements=st.floats(-7, 7)),
-       st.sampled_from(["velocity", "velocity+spin"]), st.floats(20, 300))
-def test_effects_from_tracks_is_the_rollout_definition(c, angles, state, threshold):
-    r = _fake_rollout(c, angles)
-    params = EffectParams(state=state, threshold=threshold)
-    expected = scaled_effects(r, ["o0", "o1"], params)
-    got = effects_from_tracks(torch.tensor(c[None, :, :2]), torch.tensor(c[None, :, 2]), 0.1,
-                              params, torch.tensor(angles[None, :, :2]))[0].numpy()
-    np.testing.assert_allclose(got, expected, atol=1e-12)
-
-
-def test_effects_from_tracks_match_simulated_rollouts(basic):
+def test_tracks_held_at_their_last_state_give_the_rollouts_effects(basic):
+    # The network predicts all 61 steps; a simulated run that stops early holds its last state.
     p = basic.with_time_limit(6.0)
     rng = np.random.default_rng(3)
     D = len(p.dynamic_objects())
@@ -74,8 +46,7 @@ def test_effects_from_tracks_match_simulated_rollouts(basic):
         idx = np.minimum(np.arange(61), len(r.times) - 1)
         got = effects_from_tracks(torch.tensor(c[idx][None, :, :D]),
                                   torch.tensor(c[idx][None, :, D]), 0.1, EffectParams())
-        np.testing.assert_allclose(got[0].numpy(), scaled_effects(r, p.dynamic_objects(),
-                                                                 EffectParams()), atol=1e-12)
+        assert torch.equal(got[0], effects_from_rollout(r, p.dynamic_objects(), EffectParams()))
 
 
 def test_scene_reads_the_engine_world(basic):
@@ -243,28 +214,6 @@ def test_train_dynamics_passes_the_action_mix(tmp_path, monkeypatch):
     assert data.stride == 6  # the family's default, kept
 
 
-def test_refresh_draws_fresh_candidates_before_each_later_attempt(monkeypatch):
-    from pik_kernel.agents import CausalPIKAgent, CausalPIKConfig
-    from pik_kernel.agents.causal_pik import BOAgent
-
-    skips = []
-    original = BOAgent._new_candidates
-
-    def spy(self, state, seed, rng, skip=0):
-        skips.append(skip)
-        return original(self, state, seed, rng, skip)
-
-    monkeypatch.setattr(BOAgent, "_new_candidates", spy)
-    config = CausalPIKConfig.of(refresh=True, num_candidates=16, prior_candidates=4,
-                                first_mental_rounds=None, act_threshold=float("inf"))
-    episode = CausalPIKAgent(config).solve(load_puzzle("Chaining"), max_attempts=3, seed=0)
-    assert skips[:len(episode.attempts)] == [16 * k for k in range(len(episode.attempts))]
-    skips.clear()
-    CausalPIKAgent(CausalPIKConfig.of(num_candidates=16, prior_candidates=4)).solve(
-        load_puzzle("Chaining"), max_attempts=3, seed=0)
-    assert skips == [0]
-
-
 def test_network_effects_follow_a_cast_of_the_gp_they_sit_in(basic, small_weights):
     from pik_kernel.effects import CachedEffects
 
@@ -295,10 +244,6 @@ def test_cached_network_stays_in_eval_mode_and_follows_every_cast(basic, small_w
 
 
 def test_the_network_refuses_body_positions():
-    from pik_kernel.effects.network import NetworkEffects
-    from pik_kernel.effects.simulator import EffectParams
-    from puzzles.families import get_family
-
     basic = get_family("vt").load_puzzle("Basic")
     with pytest.raises(ValueError, match="use_box_centres=False.*SimulatorEffects"):
         NetworkEffects(basic, params=EffectParams(use_box_centres=False))

@@ -6,8 +6,6 @@ import numpy as np
 import pytest
 import torch
 from gpytorch.kernels import ScaleKernel
-from hypothesis import given, settings
-from hypothesis import strategies as st
 
 from pik_kernel import gp as gp_module
 from pik_kernel.action_space import TensorActionSpace
@@ -21,7 +19,6 @@ from pik_kernel.effects import (
     event_step,
     make_effect_model,
     placed_index,
-    scaled_effects,
 )
 from pik_kernel.effects.network import NetworkEffects
 from pik_kernel.effects.protocol import EffectModel, RolloutEffects
@@ -40,18 +37,27 @@ def basic():
 
 
 def synthetic(tracks: dict[str, np.ndarray], dt: float = 0.1, status: str = "unsolved",
-              half: float = 5.0, angles: dict[str, np.ndarray] | None = None) -> Rollout:
-    """A hand-built rollout: ``T x 2`` centre tracks per name, boxes of half-size ``half``,
-    ``T`` angle tracks per name in ``angles`` (0 for the others); ``"PLACED"`` is the placed
-    body."""
+              half: float = 5.0) -> Rollout:
+    """A hand-built rollout: ``T x 2`` centre tracks per name, boxes of half-size ``half``;
+    ``"PLACED"`` is the placed body."""
     names = list(tracks)
     pos = np.stack([tracks[n] for n in names], axis=1).astype(float)
     boxes = np.concatenate([pos - half, pos + half], axis=-1)
     T = len(pos)
-    ang = np.stack([(angles or {}).get(n, np.zeros(T)) for n in names], axis=1).astype(float)
     return Rollout(None, status, time=dt * (T - 1), names=names, times=np.arange(T) * dt,
-                   positions=pos, boxes=boxes, angles=ang,
+                   positions=pos, boxes=boxes, angles=np.zeros(pos.shape[:2]),
                    placed="PLACED" if "PLACED" in names else None)
+
+
+def effects(rollout: Rollout, names: list[str], **fields) -> np.ndarray:
+    """``D x 2`` effects in px/s (``scale = 1``), the event searched over the whole rollout
+    unless ``horizon`` is given."""
+    params = EffectParams(**{"scale": 1.0, "horizon": None, **fields})
+    return effects_from_rollout(rollout, names, params).numpy()
+
+
+def event(rollout: Rollout, names: list[str], **fields) -> int:
+    return event_step(rollout, names, EffectParams(**{"horizon": None, **fields}))
 
 
 # ---- effects of hand-built rollouts --------------------------------------------------------
@@ -62,11 +68,11 @@ def test_synthetic_event_and_effect():
     ball = np.tile([100.0, 200.0], (T, 1))
     ball[30:, 0] += np.arange(T - 30) * 3.0  # pushed right at 30 px/s after the event
     r = synthetic({"Ball": ball, "PLACED": tool})
-    assert event_step(r, ["Ball"]) == 30
-    e = effects_from_rollout(r, ["Ball"])
+    assert event(r, ["Ball"]) == 30
+    e = effects(r, ["Ball"])
     np.testing.assert_allclose(e, [[30.0, 0.0]])
     # a window running past the end is clamped to the last step
-    e_long = effects_from_rollout(r, ["Ball"], window=5.0)
+    e_long = effects(r, ["Ball"], window=5.0)
     np.testing.assert_allclose(e_long, [[(T - 1 - 30) * 3.0 / 5.0, 0.0]])
 
 
@@ -78,13 +84,13 @@ def test_synthetic_threshold_and_earliest_object():
     b = np.tile([300.0, 0.0], (T, 1))  # closest at step 30, 0 px away
     c = np.tile([200.0, 500.0], (T, 1))  # never within 100 px
     r = synthetic({"A": a, "B": b, "C": c, "PLACED": tool})
-    assert event_step(r, ["A", "B", "C"]) == 10  # earliest closest approach under threshold
-    assert event_step(r, ["B", "C"]) == 30
-    assert event_step(r, ["C"]) == 0  # nothing close enough: t_event = 0
-    assert event_step(r, ["A", "B"], threshold=20.0) == 30
-    assert event_step(r, ["A", "B"], horizon=2.0) == 10  # B's approach lies beyond 2 s
-    assert event_step(r, ["B"], horizon=2.0) == 0  # 100 px at 2 s: not under the threshold
-    assert event_step(r, ["B"], threshold=150.0, horizon=2.0) == 20  # searched up to 2 s only
+    assert event(r, ["A", "B", "C"]) == 10  # earliest closest approach under threshold
+    assert event(r, ["B", "C"]) == 30
+    assert event(r, ["C"]) == 0  # nothing close enough: t_event = 0
+    assert event(r, ["A", "B"], threshold=20.0) == 30
+    assert event(r, ["A", "B"], horizon=2.0) == 10  # B's approach lies beyond 2 s
+    assert event(r, ["B"], horizon=2.0) == 0  # 100 px at 2 s: not under the threshold
+    assert event(r, ["B"], threshold=150.0, horizon=2.0) == 20  # searched up to 2 s only
 
 
 def test_min_change_zeroes_small_displacements():
@@ -93,68 +99,24 @@ def test_min_change_zeroes_small_displacements():
     ball = np.tile([100.0, 200.0], (T, 1))
     ball[:, 0] += np.linspace(0.0, 8.0, T)  # 4 px over the 2 s window after step 0
     r = synthetic({"Ball": ball, "PLACED": tool})
-    assert event_step(r, ["Ball"]) == 0
-    np.testing.assert_allclose(effects_from_rollout(r, ["Ball"]), 0.0)
-    e = effects_from_rollout(r, ["Ball"], min_change=1.0)
+    assert event(r, ["Ball"]) == 0
+    np.testing.assert_allclose(effects(r, ["Ball"]), 0.0)
+    e = effects(r, ["Ball"], min_change=1.0)
     np.testing.assert_allclose(e, [[2.0, 0.0]])
 
 
 def test_illegal_or_toolless_rollouts_have_zero_effects(basic):
-    assert np.all(effects_from_rollout(Rollout(ON_BALL, "illegal"), ["Ball"]) == 0)
-    assert np.all(effects_from_rollout(basic.baseline, ["Ball"]) == 0)  # no tool placed
+    assert np.all(effects(Rollout(ON_BALL, "illegal"), ["Ball"]) == 0)
+    assert np.all(effects(basic.baseline, ["Ball"]) == 0)  # no tool placed
     assert placed_index(basic.baseline) is None
-    spin = effects_from_rollout(basic.baseline, ["Ball"], state="velocity+spin")
-    assert spin.shape == (1, 3) and np.all(spin == 0)
-
-
-def test_spin_state_adds_the_angular_velocity():
-    T = 61
-    tool = np.tile([100.0, 250.0], (T, 1))
-    lever = np.tile([100.0, 200.0], (T, 1))  # turns about its centre after the event
-    turn = np.zeros(T)
-    turn[10:] = np.linspace(0.0, 3.0, T - 10)  # 3 rad over 5 s: 0.6 rad/s
-    still = np.tile([120.0, 180.0], (T, 1))  # close to the tool, never moves or turns
-    r = synthetic({"Lever": lever, "Still": still, "PLACED": tool},
-                  angles={"Lever": turn, "PLACED": np.linspace(0.0, 9.0, T)})
-    assert placed_index(r) == 2
-    e = effects_from_rollout(r, ["Lever", "Still"], state="velocity+spin")
-    t0 = event_step(r, ["Lever", "Still"])
-    want = (turn[t0 + 20] - turn[t0]) / 2.0
-    np.testing.assert_allclose(e, [[0.0, 0.0, want], [0.0, 0.0, 0.0]])  # no translation
-    np.testing.assert_array_equal(effects_from_rollout(r, ["Lever", "Still"]), 0.0)
-    assert np.all(effects_from_rollout(r, ["Lever"], state="velocity+spin",
-                                       min_rotation=10.0) == 0)  # a small turn is no spin
-    with pytest.raises(ValueError, match="state"):
-        EffectParams(state="spin")
-    with pytest.raises(ValueError, match="spin_scale"):
-        EffectParams(spin_scale=0.0)
-
-
-@settings(max_examples=40, deadline=None)
-@given(seed=st.integers(0, 2**31 - 1), T=st.integers(2, 80), D=st.integers(1, 3),
-       window=st.sampled_from([0.5, 2.0, 10.0]), horizon=st.sampled_from([None, 1.0, 4.0]))
-def test_spin_state_extends_the_velocity_state(seed, T, D, window, horizon):
-    rng = np.random.default_rng(seed)
-    names = [f"O{i}" for i in range(D)] + ["PLACED"]
-    tracks = {n: np.cumsum(rng.normal(0, 20, (T, 2)), axis=0) + 200 for n in names}
-    angles = {n: np.cumsum(rng.normal(0, 0.3, T)) for n in names}
-    r = synthetic(tracks, angles=angles)
-    kw = dict(window=window, horizon=horizon)
-    flat = effects_from_rollout(r, names[:-1], **kw)
-    spin = effects_from_rollout(r, names[:-1], state="velocity+spin", **kw)
-    assert flat.shape == (D, 2) and spin.shape == (D, 3)
-    np.testing.assert_array_equal(spin[:, :2], flat)
-    p = EffectParams(window=window, horizon=horizon, state="velocity+spin", spin_scale=2.0)
-    np.testing.assert_array_equal(scaled_effects(r, names[:-1], p),
-                                  spin / np.array([100.0, 100.0, 2.0]))
 
 
 # ---- effects of real Basic rollouts --------------------------------------------------------
 def test_tool_landing_on_the_ball(basic):
     r = basic.run(ON_BALL)
-    t0 = event_step(r, ["Ball"])
+    t0 = event(r, ["Ball"])
     assert t0 > 0
-    e = effects_from_rollout(r, ["Ball"])
+    e = effects(r, ["Ball"])
     assert np.linalg.norm(e) > 5.0
     t1 = t0 + 20
     c = (r.boxes[:, 0, :2] + r.boxes[:, 0, 2:]) / 2
@@ -166,13 +128,13 @@ def test_tool_landing_on_the_ball(basic):
 
 def test_tool_far_away(basic):
     r = basic.run(FAR)
-    assert event_step(r, ["Ball"]) == 0
-    np.testing.assert_array_equal(effects_from_rollout(r, ["Ball"]), 0.0)
+    assert event(r, ["Ball"]) == 0
+    np.testing.assert_array_equal(effects(r, ["Ball"]), 0.0)
 
 
 def test_body_positions_instead_of_box_centres(basic):
     r = basic.run(ON_BALL)
-    e = effects_from_rollout(r, ["Ball"], use_box_centres=False)
+    e = effects(r, ["Ball"], use_box_centres=False)
     assert e[0, 0] > 0  # a ball's box centre is its centre: same direction
 
 
@@ -193,8 +155,8 @@ def test_simulator_effects_protocol_and_cache(basic, monkeypatch):
     assert E.shape == (1, 3, 1, 2) and E.dtype == X.dtype
     assert len(calls) == 2  # the illegal action is never simulated
     assert E[0, 0, 0, 0] > 0 and torch.all(E[0, 1:] == 0)
-    full = effects_from_rollout(basic.run(ON_BALL), ["Ball"], horizon=4.0) / 100.0
-    np.testing.assert_allclose(E[0, 0].numpy(), full, atol=1e-9)  # short run = full run
+    full = effects_from_rollout(basic.run(ON_BALL), ["Ball"], EffectParams())
+    assert torch.equal(E[0, 0], full)  # short run = full run
     E2 = cached(X.expand(4, 3, 3))  # batched, repeated rows: all from the cache
     assert len(calls) == 2 and model.simulations == 2
     assert torch.equal(E2[2], E[0])
@@ -246,25 +208,6 @@ def test_causal_pik_defaults_to_the_network_and_the_oracle_to_the_simulator():
     oracle = build_agent(agent_factory("causal-pik-oracle"))
     assert oracle.config.effects.model == "simulator"
     assert oracle.config.effects.noise == CausalPIKConfig().effects.noise
-
-
-def test_spin_effects_through_the_kernel(basic):
-    space = TensorActionSpace(basic)
-    _, X = space.sobol_candidates(24, seed=0)
-    X = torch.cat([space.encode([ON_BALL]), X])
-    spin = CachedEffects(SimulatorEffects(basic, space, EffectParams(state="velocity+spin")))
-    assert spin.effect_dim == 3
-    E = spin(X)
-    assert E.shape == (len(X), 1, 3)
-    assert E[0, 0, 2] != 0  # the ball rolls: it turns
-    flat = SimulatorEffects(basic, space)(X)
-    torch.testing.assert_close(E[..., :2], flat, rtol=0, atol=0)  # same translation
-    kernel = PhysicsInformedKernel(spin)
-    assert kernel.effect_dim == 3
-    K = ScaleKernel(kernel)(X).to_dense()
-    assert K.shape == (len(X), len(X)) and torch.isfinite(K).all()
-    torch.testing.assert_close(torch.diagonal(K), K.new_full((len(X),), K.max().item()))
-    assert torch.linalg.eigvalsh(K.detach()).min() > -1e-8  # still PSD with s = 3
 
 
 def test_noisy_simulator_effects_are_deterministic(basic):
@@ -338,7 +281,8 @@ def test_fallback_when_fitting_fails(basic, monkeypatch):
         raise torch.linalg.LinAlgError("simulated failure")
 
     monkeypatch.setattr(gp_module, "fit_gpytorch_mll", broken)
-    config = CausalPIKConfig.of(num_candidates=64, mental_samples=1)
+    config = CausalPIKConfig.of(candidates={"num_candidates": 64},
+                                deliberation={"mental_samples": 1})
     ep = CausalPIKAgent(config).solve(basic, max_attempts=3, seed=5)
     check_episode(ep, 3)
     assert any("robust retry failed" in n for n in ep.notes)
@@ -348,7 +292,8 @@ def test_fallback_when_fitting_fails(basic, monkeypatch):
 
 
 def test_rbf_agent_runs(basic):
-    config = CausalPIKConfig.of(num_candidates=64, mental_samples=1)
+    config = CausalPIKConfig.of(candidates={"num_candidates": 64},
+                                deliberation={"mental_samples": 1})
     ep = RBFBOAgent(config).solve(basic, max_attempts=2, seed=0)
     assert ep.agent == "rbf-bo"
     check_episode(ep, 2)
@@ -356,21 +301,24 @@ def test_rbf_agent_runs(basic):
 
 
 def test_paper_variant_runs(basic):
-    config = CausalPIKConfig.of(num_candidates=64, mental_samples=1, kernel_variant="paper")
+    config = CausalPIKConfig.of(candidates={"num_candidates": 64},
+                                deliberation={"mental_samples": 1},
+                                gp={"kernel_variant": "paper"})
     check_episode(CausalPIKAgent(config).solve(basic, max_attempts=2, seed=1), 2)
 
 
 def test_config_validation():
     with pytest.raises(ValueError, match="DeliberationConfig.num_top"):
-        CausalPIKConfig.of(num_top=0)
+        CausalPIKConfig.of(deliberation={"num_top": 0})
     with pytest.raises(ValueError, match="DeliberationConfig.beta"):
-        CausalPIKConfig.of(beta=-1.0)
+        CausalPIKConfig.of(deliberation={"beta": -1.0})
 
 
 def test_imagined_outcomes_are_learned_and_replaced_by_real_ones(basic):
-    config = CausalPIKConfig.of(num_candidates=64, prior_candidates=32, num_top=4,
-                                mental_samples=1, mental_rounds=2, learn_from_mental=True,
-                                snap=40.0)
+    config = CausalPIKConfig.of(candidates={"num_candidates": 64, "prior_candidates": 32,
+                                            "snap": 40.0},
+                                deliberation={"num_top": 4, "mental_samples": 1,
+                                              "mental_rounds": 2, "learn_from_mental": True})
     agent = CausalPIKAgent(config)
     seen = []
     original = agent._add_data
@@ -392,8 +340,9 @@ def test_imagined_outcomes_are_learned_and_replaced_by_real_ones(basic):
 
 
 def test_act_threshold_stops_the_rounds(basic, monkeypatch):
-    config = CausalPIKConfig.of(num_candidates=64, num_top=3, mental_samples=1,
-                                mental_rounds=4, act_threshold=0.0)
+    config = CausalPIKConfig.of(candidates={"num_candidates": 64},
+                                deliberation={"num_top": 3, "mental_samples": 1,
+                                              "mental_rounds": 4, "act_threshold": 0.0})
     agent = CausalPIKAgent(config)
     calls = []
     monkeypatch.setattr(agent, "_acquisition",
@@ -404,18 +353,21 @@ def test_act_threshold_stops_the_rounds(basic, monkeypatch):
 
 
 def test_new_options_are_validated():
-    for bad, where in (({"mental_rounds": 0}, "DeliberationConfig.mental_rounds"),
-                       ({"prior_candidates": -1}, "CandidateConfig.prior_candidates"),
-                       ({"candidate_snap": float("nan")}, "CandidateConfig.snap"),
-                       ({"snap": -1.0}, "CandidateConfig.snap")):
+    for bad, where in (({"deliberation": {"mental_rounds": 0}},
+                        "DeliberationConfig.mental_rounds"),
+                       ({"candidates": {"prior_candidates": -1}},
+                        "CandidateConfig.prior_candidates"),
+                       ({"candidates": {"snap": float("nan")}}, "CandidateConfig.snap"),
+                       ({"candidates": {"snap": -1.0}}, "CandidateConfig.snap")):
         with pytest.raises(ValueError, match=where):
             CausalPIKConfig.of(**bad)
 
 
 def test_first_attempt_thinks_longer(basic, monkeypatch):
-    config = CausalPIKConfig.of(num_candidates=64, prior_candidates=32, num_top=3,
-                                mental_samples=1, first_mental_rounds=3,
-                                act_threshold=float("inf"))
+    config = CausalPIKConfig.of(candidates={"num_candidates": 64, "prior_candidates": 32},
+                                deliberation={"num_top": 3, "mental_samples": 1,
+                                              "first_mental_rounds": 3,
+                                              "act_threshold": float("inf")})
     agent = CausalPIKAgent(config)
     rounds = []
     monkeypatch.setattr(agent, "_acquisition",
@@ -427,58 +379,34 @@ def test_first_attempt_thinks_longer(basic, monkeypatch):
     assert len(rounds) == 3 + (len(ep.attempts) - 1)
     for bad in (0, (2, 0), 1.5, True):
         with pytest.raises(ValueError, match="first_mental_rounds"):
-            CausalPIKConfig.of(first_mental_rounds=bad)
-
-
-@pytest.mark.parametrize("refit, fits", [("round", 3 + 1), ("attempt", 1 + 1)])
-def test_hyperparameters_are_refitted_per_round_or_per_attempt(basic, monkeypatch, refit, fits):
-    config = CausalPIKConfig.of(num_candidates=64, prior_candidates=32, num_top=3,
-                                mental_samples=1, first_mental_rounds=3,
-                                act_threshold=float("inf"), refit=refit)
-    agent = CausalPIKAgent(config)
-    fitted, hypers = [], []
-    real_fit = gp_module.fit_gpytorch_mll
-    monkeypatch.setattr(gp_module, "fit_gpytorch_mll",
-                        lambda mll, **kw: fitted.append(1) or real_fit(mll, **kw))
-    original = agent._fit
-
-    def spy(state, robust, attempt):
-        model = original(state, robust, attempt)
-        hypers.append((attempt, len(state.rows), model.covar_module.outputscale.item()))
-        assert not model.training  # conditioned and ready for the posterior
-        return model
-
-    agent._fit = spy
-    ep = agent.solve(basic, max_attempts=2, seed=3)
-    assert len(ep.attempts) == 2 and len(fitted) == fits
-    first = [h for a, _, h in hypers if a == 1]
-    assert [n for _, n, _ in hypers] == [9, 12, 15, 18]  # every round sees its new estimates
-    assert (len(set(first)) == 1) == (refit == "attempt")  # held fixed through attempt 1
-    with pytest.raises(ValueError, match="GPConfig.refit"):
-        CausalPIKConfig.of(refit="never")
+            CausalPIKConfig.of(deliberation={"first_mental_rounds": bad})
 
 
 def test_rounds_follow_the_first_attempts_schedule():
-    config = CausalPIKConfig.of(first_mental_rounds=[6, 3], mental_rounds=2)
+    config = CausalPIKConfig.of(deliberation={"first_mental_rounds": [6, 3], "mental_rounds": 2})
     assert config.deliberation.first_mental_rounds == (6, 3)
     assert [config.deliberation.rounds(a) for a in (1, 2, 3, 10)] == [6, 3, 2, 2]
-    assert CausalPIKConfig.of(first_mental_rounds=None).deliberation.rounds(1) == 1
+    once = CausalPIKConfig.of(deliberation={"first_mental_rounds": None})
+    assert once.deliberation.rounds(1) == 1
     assert [CausalPIKConfig().deliberation.rounds(a) for a in (1, 2)] == [20, 1]
 
 
 def test_settle_rule_config():
     assert CausalPIKConfig().mental.settle == SettleRule()
     assert CausalPIKConfig.paper().mental.settle is None  # the paper's loop runs rollouts out
-    assert CausalPIKConfig.of(settle={"speed": 3.0}).mental.settle == SettleRule(speed=3.0)
+    settle = CausalPIKConfig.of(mental={"settle": {"speed": 3.0}}).mental.settle
+    assert settle == SettleRule(speed=3.0)
     for bad in ({"sped": 3.0}, {"duration": 0.0}, 2.0):
-        with pytest.raises(ValueError, match="MentalConfig.settle|SettleRule.duration"):
-            CausalPIKConfig.of(settle=bad)
+        with pytest.raises(ValueError, match="(MentalConfig|mental).settle|SettleRule.duration"):
+            CausalPIKConfig.of(mental={"settle": bad})
 
 
 def test_rounds_draw_their_worlds_from_the_scene_pool(basic, monkeypatch):
-    config = CausalPIKConfig.of(num_candidates=64, prior_candidates=32, num_top=2,
-                                mental_samples=2, scene_pool=5, first_mental_rounds=3,
-                                act_threshold=float("inf"))
+    config = CausalPIKConfig.of(candidates={"num_candidates": 64, "prior_candidates": 32},
+                                deliberation={"num_top": 2, "mental_samples": 2,
+                                              "first_mental_rounds": 3,
+                                              "act_threshold": float("inf")},
+                                mental={"scene_pool": 5})
     agent = CausalPIKAgent(config)
     used = []
     monkeypatch.setattr(agent, "_mental_score",
@@ -490,6 +418,6 @@ def test_rounds_draw_their_worlds_from_the_scene_pool(basic, monkeypatch):
     assert rounds[:3] == [(10_000, 10_001), (10_002, 10_003), (10_004, 10_000)]
     assert len(rounds) == 3 + (len(ep.attempts) - 1)
     with pytest.raises(ValueError, match="scene_pool"):
-        CausalPIKConfig.of(scene_pool=2)  # fewer worlds than mental_samples
+        CausalPIKConfig.of(mental={"scene_pool": 2})  # fewer worlds than mental_samples
     paper = CausalPIKConfig.paper()
-    assert paper.mental.scene_pool is None and not paper.mental.counterfactual
+    assert paper.mental.scene_pool is None

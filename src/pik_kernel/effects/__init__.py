@@ -7,12 +7,13 @@ One idea per module:
   checks, freezing, and the small :class:`FunctionEffects` and :class:`LookupEffects`;
 * :mod:`~pik_kernel.effects.cache`: :class:`CachedEffects`, the one cache (memoises any model
   per action row; :meth:`~CachedEffects.override` records an executed action's real effects);
-* :mod:`~pik_kernel.effects.simulator`: the Causal-PIK effect definition (:class:`EffectParams`,
-  :func:`event_step`, :func:`effects_from_rollout`) and :class:`SimulatorEffects`, the oracle
-  model that simulates every action;
+* :mod:`~pik_kernel.effects.definition`: the Causal-PIK effect definition, once
+  (:class:`EffectParams`, :func:`effects_from_tracks` on ``B`` tracks in torch,
+  :func:`effects_from_rollout` on a rollout, :func:`event_step`, :func:`family_params`);
+* :mod:`~pik_kernel.effects.simulator`: :class:`SimulatorEffects`, the oracle model that
+  simulates every action;
 * :mod:`~pik_kernel.effects.network`: :class:`NetworkEffects`, the default model: effects
-  foreseen by the frozen dynamics network (:mod:`pik_kernel.dynamics`), by the same definition
-  (:func:`effects_from_tracks`);
+  foreseen by the frozen dynamics network (:mod:`pik_kernel.dynamics`);
 * :mod:`~pik_kernel.effects.registry`: models by name (:func:`make_effect_model`:
   ``"learned"``, ``"simulator"``).
 
@@ -35,11 +36,11 @@ _EXPORTS = {
     **dict.fromkeys(("EffectModel", "FunctionEffects", "LookupEffects", "RolloutEffects",
                      "check_effects_shape", "freeze_module"), "protocol"),
     **dict.fromkeys(("EFFECT_MODELS", "make_effect_model"), "registry"),
-    **dict.fromkeys(("NetworkEffects", "effects_from_tracks"), "network"),
-    **dict.fromkeys(("STATES", "EffectParams", "SimulatorEffects",
-                     "baseline_centres", "baseline_change", "effects_from_rollout", "event_step",
-                     "family_params", "placed_index", "scaled_effects"),
-                    "simulator"),
+    **dict.fromkeys(("EffectParams", "baseline_centres", "effects_from_rollout",
+                     "effects_from_tracks", "event_step", "event_steps", "family_params",
+                     "placed_index", "rollout_tracks"), "definition"),
+    **dict.fromkeys(("NetworkEffects",), "network"),
+    **dict.fromkeys(("SimulatorEffects",), "simulator"),
 }
 
 __all__ = sorted(_EXPORTS)

@@ -3,11 +3,11 @@ r"""Causal effects foreseen by the frozen dynamics network: the package's defaul
 :class:`NetworkEffects` maps a puzzle's encoded actions to effects without simulating them: the
 :class:`~pik_kernel.dynamics.network.DynamicsNetwork` predicts, in one batched forward pass,
 the box-centre trajectories of every dynamic object and of the placed body, and
-:func:`effects_from_tracks` reduces them to effects by the very definition
-:func:`~pik_kernel.effects.simulator.effects_from_rollout` applies to a simulated rollout
-(closest approach within ``threshold`` and ``horizon``, average velocity over ``window``,
-``min_change``, box centres). An executed action's effects are read off its real rollout with
-that same definition (:meth:`NetworkEffects.effects_of_rollout`).
+:func:`~pik_kernel.effects.definition.effects_from_tracks` reduces them to effects: the one
+definition, which :class:`~pik_kernel.effects.simulator.SimulatorEffects` applies to simulated
+rollouts (closest approach within ``threshold`` and ``horizon``, average velocity over
+``window``, ``min_change``, box centres). An executed action's effects are read off its real
+rollout with that same definition (:meth:`NetworkEffects.effects_of_rollout`).
 
 The network is frozen: eval mode, no parameter requires grad, so fitting a GP whose kernel
 wraps it never changes it.
@@ -26,64 +26,17 @@ from pik_kernel.action_space import TensorActionSpace
 from pik_kernel.dynamics.network import UNIT, DynamicsNetwork
 from pik_kernel.dynamics.scene import SceneBank, ToolShape, puzzle_scene, tool_shape
 from pik_kernel.dynamics.weights import load_network, weights_for
-from pik_kernel.effects.protocol import freeze_module
-from pik_kernel.effects.simulator import (
+from pik_kernel.effects.definition import (
     EffectParams,
     baseline_centres,
+    effects_from_rollout,
+    effects_from_tracks,
     model_inputs,
-    scaled_effects,
 )
+from pik_kernel.effects.protocol import freeze_module
 from puzzles import Puzzle
 
-__all__ = ["NetworkEffects", "effects_from_tracks"]
-
-
-def effects_from_tracks(objects: Tensor, tool: Tensor, step: float, params: EffectParams,
-                        angles: Tensor | None = None, baseline: Tensor | None = None) -> Tensor:
-    r"""Scaled effects from box-centre tracks, as :func:`~pik_kernel.effects.simulator.
-    scaled_effects` computes them from a rollout.
-
-    Args:
-        objects: ``B x T x D x 2`` box centres of the dynamic objects at steps ``0 .. T-1``.
-        tool: ``B x T x 2`` box centres of the placed body.
-        step: seconds between steps.
-        params: the effect definition.
-        angles: ``B x T x D`` angles, needed for ``params.state == "velocity+spin"``.
-        baseline: ``T x D x 2`` box centres of the no-action rollout at the same steps,
-            needed for ``params.counterfactual`` (displacements relative to its own).
-
-    Returns:
-        ``B x D x s`` effects, divided by ``params.scale`` (and a spin by ``spin_scale``).
-    """
-    p = params
-    B, T, D, _ = objects.shape
-    times = torch.arange(T, dtype=torch.float64) * step
-    last = T if p.horizon is None else int(torch.searchsorted(
-        times, torch.tensor([p.horizon + 1e-9], dtype=torch.float64), right=True))
-    dist = (objects[:, :max(last, 1)] - tool[:, :max(last, 1), None]).norm(dim=-1)  # B x T' x D
-    closest, at = dist.min(dim=1)  # first minimum: the earliest closest approach
-    close = closest < p.threshold
-    big = torch.full_like(at, T)
-    t0 = torch.where(close, at, big).amin(dim=1)
-    t0 = torch.where(close.any(dim=1), t0, torch.zeros_like(t0))  # B
-    t1 = (t0 + int(round(p.window / step))).clamp(max=T - 1)
-    rows = torch.arange(B)
-    change = objects[rows, t1] - objects[rows, t0]  # B x D x 2
-    if p.counterfactual:
-        if baseline is None:
-            raise ValueError("counterfactual effects need the no-action tracks (baseline)")
-        # The window's nominal end (the no-action world goes on past a clamped index).
-        end = (t0 + int(round(p.window / step))).clamp(max=baseline.shape[0] - 1)
-        change = change - (baseline[end] - baseline[t0])
-    moved = change.norm(dim=-1) >= p.min_change
-    out = torch.where(moved[..., None], change / p.window, torch.zeros_like(change)) / p.scale
-    if p.state == "velocity+spin":
-        if angles is None:
-            raise ValueError("the 'velocity+spin' effects need angles")
-        turn = angles[rows, t1] - angles[rows, t0]
-        spin = torch.where(turn.abs() >= p.min_rotation, turn / p.window, torch.zeros_like(turn))
-        out = torch.cat([out, (spin / p.spin_scale)[..., None]], -1)
-    return out
+__all__ = ["NetworkEffects"]
 
 
 def _with_disc_radius(g: Any, rounded: Tensor, radius: Tensor) -> Any:
@@ -297,18 +250,18 @@ class NetworkEffects(nn.Module):
         for start in range(0, len(legal), self.chunk):
             idx = legal[start:start + self.chunk]
             rows = None if placed is None else placed[idx]
-            obj, tool, ang = self.trajectories(
+            obj, tool, _ = self.trajectories(
                 [actions[i] for i in idx], None if rows is None else rows[:, :2],
                 None if rows is None or rows.shape[-1] < 3 else rows[:, 2])
             out = out.index_put((torch.as_tensor(idx),),
-                                effects_from_tracks(obj, tool, self.step, self.params, ang,
+                                effects_from_tracks(obj, tool, self.step, self.params,
                                                     self._baseline))
         return out
 
     def effects_of_rollout(self, rollout: Any) -> Tensor:
         r"""The ``D x s`` scaled effects of a real rollout (float64), by the same definition."""
         baseline = self.puzzle.baseline if self.params.counterfactual else None
-        return torch.from_numpy(scaled_effects(rollout, self.objects, self.params, baseline))
+        return effects_from_rollout(rollout, self.objects, self.params, baseline)
 
     def forward(self, X: Tensor) -> Tensor:
         r"""Effects of encoded actions.

@@ -5,7 +5,7 @@ A factory in :data:`EFFECT_MODELS` is called as
     factory(puzzle, space, params=params, seed=seed, **options)
 
 with the puzzle, its :class:`~pik_kernel.action_space.TensorActionSpace` (to decode ``n x d``
-rows into actions), the effect definition :class:`~pik_kernel.effects.simulator.EffectParams`
+rows into actions), the effect definition :class:`~pik_kernel.effects.definition.EffectParams`
 (``D`` comes from the puzzle, ``s`` from ``params.effect_dim``) and a seed, plus the model's own
 keyword options; it returns a :class:`~pik_kernel.effects.protocol.RolloutEffects` (an effect
 model that can also read an executed action's effects off its real rollout). The model is plain:
@@ -27,8 +27,9 @@ from collections.abc import Callable, Mapping
 from typing import Any
 
 from pik_kernel.action_space import TensorActionSpace
+from pik_kernel.effects.definition import EffectParams, family_params
 from pik_kernel.effects.protocol import RolloutEffects
-from pik_kernel.effects.simulator import EffectParams, SimulatorEffects, family_params
+from pik_kernel.effects.simulator import SimulatorEffects
 from puzzles import Puzzle
 
 __all__ = ["EFFECT_MODELS", "make_effect_model"]
@@ -56,7 +57,7 @@ def make_effect_model(name: str, puzzle: Puzzle, space: TensorActionSpace,
         space: Its action space (decodes ``batch_shape x n x d`` rows into actions).
         params: The effect definition: ``None``, the puzzle's family's; a mapping, fields set
             over that; or a whole ``EffectParams``
-            (:func:`~pik_kernel.effects.simulator.family_params`).
+            (:func:`~pik_kernel.effects.definition.family_params`).
         seed: The episode seed (e.g. the simulator's fixed noisy scene).
         **options: The model's own options (``"learned"``: ``weights``, ``chunk``;
             ``"simulator"``: ``noise``, ``max_time``, ``n_jobs``, ``parallel_min``).
