@@ -19,10 +19,11 @@ from pathlib import Path
 
 import numpy as np
 
-from pik_kernel.auccess import auccess, reference_attempts, run_scores
+from pik_kernel.auccess import auccess, run_scores
 from pik_kernel.bench import read_results
 from pik_kernel.bench.store import attempts_to_solve
 from pik_kernel.bench.summary import bootstrap_ci
+from pik_kernel.published import reference_attempts
 from puzzles.families.vt.library import ORIGINAL_LEVELS
 
 

@@ -1,34 +1,21 @@
-r"""AUCCESS (auccess.py), the benchmark (pik_kernel.bench: runner, summary, plots, pik-bench)."""
+r"""The benchmark (pik_kernel.bench: runner, summary, plots, pik-bench)."""
 
 from __future__ import annotations
 
-import csv
 import json
-import math
 import sys
 import warnings
 from pathlib import Path
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
-from hypothesis import strategies as st
 from PIL import Image
 from scipy.stats import pearsonr
 from typer.testing import CliRunner
 
 from pik_kernel import bench
 from pik_kernel.agents.base import Attempt, Episode
-from pik_kernel.auccess import (
-    auccess,
-    auccess_weights,
-    backbone_first_solves,
-    reference_auccess,
-    reference_counts,
-    reference_curves,
-    run_scores,
-    success_curve,
-)
+from pik_kernel.auccess import auccess
 from pik_kernel.bench import (
     AGENTS,
     BenchmarkError,
@@ -44,7 +31,6 @@ from puzzles import Action
 from puzzles.families.vt.library import ORIGINAL_LEVELS
 
 runner = CliRunner()
-LOG11 = math.log(11)
 RESULTS = Path(__file__).resolve().parents[1] / "docs" / "results"
 
 
@@ -103,88 +89,6 @@ def lines(path) -> list[dict]:
 
 def keys(path) -> list[tuple]:
     return [(r["label"], r["puzzle"], r["seed"]) for r in lines(path)]
-
-
-# ---------------------------------------------------------------------------------------------
-# AUCCESS
-
-
-def test_auccess_hand_computed():
-    w = auccess_weights(10)
-    assert np.allclose(w, [math.log((k + 1) / k) for k in range(1, 11)])
-    assert math.isclose(w.sum(), LOG11)
-    # s = [1/4, 1/2, 1/2, ...]: 100 * (w1/4 + (log 11 - w1)/2) / log 11
-    expected = 100 * (math.log(2) / 4 + (LOG11 - math.log(2)) / 2) / LOG11
-    assert math.isclose(auccess([1, 2, None, None], 10), expected)
-    assert math.isclose(auccess([1, 2, None, None], 10), 42.7733793, rel_tol=1e-7)
-    assert math.isclose(auccess([10], 10), 100 * math.log(11 / 10) / LOG11)
-    assert auccess([11, 12, None], 10) == 0.0  # beyond K counts as unsolved
-    assert math.isclose(auccess([3], 100), 100 * (1 - math.log(3) / math.log(101)))
-    assert np.allclose(success_curve([1, 3, None, 12], 4), [0.25, 0.25, 0.5, 0.5])
-    with pytest.raises(ValueError):
-        auccess([], 10)
-    with pytest.raises(ValueError):
-        auccess([0], 10)
-
-
-runs_st = st.lists(st.one_of(st.none(), st.integers(1, 14)), min_size=1, max_size=40)
-
-
-@settings(max_examples=200, deadline=None)
-@given(runs_st, st.integers(1, 12))
-def test_auccess_properties(runs, k_max):
-    a = auccess(runs, k_max)
-    assert 0.0 <= a <= 100.0
-    assert math.isclose(a, run_scores(runs, k_max).mean(), abs_tol=1e-9)
-    curve = success_curve(runs, k_max)
-    assert np.all(np.diff(curve) >= 0) and 0 <= curve[0] and curve[-1] <= 1
-    assert auccess([1] * len(runs), k_max) == pytest.approx(100.0)
-    assert auccess([None] * len(runs), k_max) == 0.0
-
-
-@settings(max_examples=200, deadline=None)
-@given(runs_st, st.data())
-def test_auccess_monotone(runs, data):
-    i = data.draw(st.integers(0, len(runs) - 1))
-    old = runs[i]
-    new = data.draw(st.integers(1, 14 if old is None else old))  # solve earlier (or at all)
-    better = [*runs[:i], new, *runs[i + 1:]]
-    assert auccess(better, 10) >= auccess(runs, 10) - 1e-9
-
-
-def test_packaged_reference_matches_published_figures(reference):
-    ref_csv = reference / "vt_auccess_reference.csv"
-    with ref_csv.open() as f:
-        published = {r["puzzle"]: r for r in csv.DictReader(f)}
-    ours = reference_auccess()
-    assert set(ours) == {"humans", "ssup", "dqn"}
-    for src in ours:
-        assert set(ours[src]) == set(ORIGINAL_LEVELS)
-        for lvl, v in ours[src].items():
-            assert abs(v - float(published[lvl][src])) < 0.006, (src, lvl)
-    counts = reference_counts()
-    for lvl in ORIGINAL_LEVELS:
-        assert sum(counts["ssup"][lvl][0]) + counts["ssup"][lvl][1] == \
-            int(published[lvl]["n_ssup_runs"])
-        assert sum(counts["humans"][lvl][0]) + counts["humans"][lvl][1] == \
-            int(published[lvl]["n_human_participants"])
-    assert np.mean(list(ours["humans"].values())) == pytest.approx(54.64, abs=0.01)
-    assert np.mean(list(ours["ssup"].values())) == pytest.approx(57.82, abs=0.01)
-    curves = reference_curves("humans")
-    assert math.isclose(curves["Basic"][0], 47 / 94)
-
-
-def test_packaged_counts_recomputed_from_backbone_csvs(reference):
-    trials = reference / "virtual-tools-backbone" / "virtualtools" / "trials_data"
-    if not trials.is_dir():
-        pytest.skip("virtual-tools-backbone trials_data not available")
-    counts = reference_counts()
-    for src in ("humans", "ssup", "dqn"):
-        runs = backbone_first_solves(trials, src)
-        for lvl, ats in runs.items():
-            c, u = counts[src][lvl]
-            assert [sum(1 for a in ats if a == k) for k in range(1, 11)] == list(c)
-            assert sum(1 for a in ats if a is None) == u
 
 
 # ---------------------------------------------------------------------------------------------

@@ -37,7 +37,7 @@ if TYPE_CHECKING:
     from puzzles.spec import PuzzleSpec
 
 DEFAULT_FAMILY = "vt"
-PUBLISHED = {"vt": "pik_kernel.auccess:reference_auccess"}
+PUBLISHED = {"vt": "pik_kernel.published:reference_auccess"}
 """Where each family's published per-level AUCCESS comes from (``f(max_attempts=K)``)."""
 DEFAULT_MAX_ATTEMPTS = 10  # Virtual Tools' K, the default family's
 TEST_SPLIT = ("original", "all")  # level names meaning "the family's test split"

@@ -18,8 +18,8 @@ import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
-from pik_kernel.auccess import reference_curves
 from pik_kernel.bench.summary import Summary, summarise
+from pik_kernel.published import reference_curves
 
 REFERENCE_STYLE = {
     "humans": {"label": "humans (published)", "color": "black", "linestyle": "--"},

@@ -3,7 +3,7 @@ r"""The benchmark's summary: per-level AUCCESS per agent, and one row per agent.
 :func:`summarise` turns result records (:func:`~pik_kernel.bench.store.read_results`) into a
 :class:`Summary`: per level AUCCESS per agent, the mean ± std over levels with a bootstrap
 confidence interval (runs resampled within each level), the per-level Pearson correlation with
-humans' AUCCESS (the published data, :mod:`pik_kernel.auccess`), the median decision time and
+humans' AUCCESS (the published data, :mod:`pik_kernel.published`), the median decision time and
 the runs per level. The tables are in :mod:`pik_kernel.bench.tables`.
 """
 
