@@ -28,6 +28,7 @@ nav:
       - PHYRE-1B: phyre.md
       - Agents and the benchmark: agents.md
       - Results: results.md
+      - Results history: results-history.md
       - The API in one page: api.md
   - Notebooks:
       - Solve one level: examples/01_solve_one_level.ipynb

@@ -12,8 +12,8 @@ and other candidate settings). The table gives, per template: the share of tasks
 solving candidate (the agents' ceiling), the mean number of solving candidates, and, from
 archived runs (``--runs``), the share each agent solved within 100 attempts.
 
-    cd benchmarks && python phyre_candidates.py --runs \
-        ../docs/results/phyre/phyre-cross-{causal-pik-oracle,rbf,ssup}.jsonl.gz
+    python -m research.phyre_candidates --runs \
+        docs/results/phyre/phyre-cross-{causal-pik-oracle,rbf,ssup}.jsonl.gz
 """
 
 from __future__ import annotations

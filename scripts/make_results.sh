@@ -67,7 +67,7 @@ done
 .venv/bin/pik-bench vt --agent ssup --runs 25 --label ssup-5px --no-progress \
   --config '{"deliberation": {"first_max_sims": null}, "mental": {"settle": null, "noise": {"position_static": 5, "position_moving": 5}}}' \
   --out results/vt-ssup-5px.jsonl
-# The ablation ladder's own rows (oracle effects; seeds 0-49; benchmarks/ablation_ladder.py)
+# The ablation ladder's own rows (oracle effects; seeds 0-49; pik-bench ladder)
 ladder() { label=$1; agent=$2; config=$3; runs=${4:-25}
   .venv/bin/pik-bench vt --agent "$agent" --runs "$runs" --label "ladder-$label" --no-progress \
     --config "$config" --out "results/vt-ladder-$label.jsonl"; }
@@ -78,16 +78,16 @@ ladder minus-candidates causal-pik "{$ORACLE, \"candidates\": {\"num_candidates\
 ladder minus-halfpos causal-pik "{$ORACLE, \"mental\": {\"noise\": {\"position_static\": 5.0, \"position_moving\": 5.0}}}" 50
 ladder paper-plus-candidates causal-pik-paper "{$ORACLE, \"candidates\": {\"num_candidates\": 250, \"prior_candidates\": 250, \"snap\": 60.0, \"prior\": {\"sigma\": 5.0, \"mode\": \"extent\", \"snap\": 60.0}}}" 50
 ladder paper-reading causal-pik-paper-reading "{$ORACLE}" 50
-.venv/bin/python benchmarks/ablation_ladder.py --results results
+.venv/bin/pik-bench ladder results
 .venv/bin/pik-bench summary results/vt-*.jsonl --markdown docs/results-table.md
 .venv/bin/pik-bench summary results/vt-{causal-pik,rbf,ssup,random,causal-pik-paper,causal-pik-first10}.jsonl \
   --plots docs/img  # the plots show the main rows only
-.venv/bin/python benchmarks/decision_time.py
-.venv/bin/python benchmarks/candidate_coverage.py --markdown docs/coverage.md
-.venv/bin/python benchmarks/mental_fidelity.py
-.venv/bin/python benchmarks/collision_noise_cost.py
-.venv/bin/python benchmarks/settle_rule.py
-.venv/bin/python benchmarks/first_decision_budget.py results/vt-causal-pik-first10.jsonl results/vt-causal-pik.jsonl
-.venv/bin/python benchmarks/published_first_attempts.py
-.venv/bin/python benchmarks/posterior_figure.py
+.venv/bin/python -m benchmarks.decision_time
+.venv/bin/python -m research.candidate_coverage --markdown docs/coverage.md
+.venv/bin/python -m research.mental_fidelity
+.venv/bin/python -m benchmarks.collision_noise_cost
+.venv/bin/python -m benchmarks.settle_rule
+.venv/bin/python -m research.first_decision_budget results/vt-causal-pik-first10.jsonl results/vt-causal-pik.jsonl
+.venv/bin/python -m research.published_first_attempts
+.venv/bin/python -m research.posterior_figure
 mkdir -p docs/results && for f in results/vt-*.jsonl; do gzip -c "$f" > "docs/results/$(basename "$f").gz"; done

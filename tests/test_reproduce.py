@@ -10,7 +10,7 @@ from pik_kernel.bench.reproduce import replay, select
 
 ARCHIVE = Path(__file__).resolve().parents[1] / "docs" / "results"
 # Exact replays hold on the machine kind that made the archives; on another one a last-bit
-# difference in a float64 function can change a later decision (docs/results.md, "Replays
+# difference in a float64 function can change a later decision (docs/results-history.md, "Replays
 # across machines"). These episodes replay on both kinds this project has run on.
 CASES = [("random", 0, "Basic"), ("random", 1, "Towers_A"), ("ssup", 0, "Basic"),
          ("ssup", 1, "Unbox"), ("causal-pik", 0, "Catapult"), ("rbf", 0, "Basic"),

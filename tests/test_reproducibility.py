@@ -1,5 +1,5 @@
 """Same machine, same seed, same episode: in one process, across processes, whatever torch's
-thread setting. (Across machines episodes may part; docs/results.md, "Reproducibility across
+thread setting. (Across machines episodes may part; docs/results-history.md, "Reproducibility across
 machines", and ``benchmarks/reproducibility.py`` measure by how much.)"""
 
 import json

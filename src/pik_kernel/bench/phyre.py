@@ -100,7 +100,7 @@ PHYRE_NOISE = {"position_static": 1.25, "position_moving": 1.25, "collision_dire
 r"""The mental noise on PHYRE: half of every level of the agents' Virtual Tools default
 (:func:`~pik_kernel.agents.mental.mental_noise`). A PHYRE solution's region is a few pixels
 wide, smaller in proportion than Virtual Tools', and the noise is scaled down with it
-(``benchmarks/phyre_imagination.py`` compares the levels; ``docs/phyre.md`` has the figures)."""
+(``research/phyre_imagination.py`` compares the levels; ``docs/phyre.md`` has the figures)."""
 
 BO_IMAGINE = {"deliberation": {"act_on_imagined": True}, "mental": {"noise": PHYRE_NOISE},
               "effects": {"noise": {**PHYRE_NOISE, "collision_direction": 0.0,

@@ -133,7 +133,7 @@ def platform_signature() -> dict[str, Any]:
 
     Runs replay action for action on a machine like the one that made them; on a CPU whose
     vector extensions differ, numpy's and torch's kernels may round differently in the last
-    bit, and a later decision can then go another way (docs/results.md, "Replays across
+    bit, and a later decision can then go another way (docs/results-history.md, "Replays across
     machines"). Records carry this so that such a difference can be told from a change.
 
     Returns:

@@ -55,7 +55,7 @@ class PhyreFamily(Family):
     action_space = BallSpace
     objective = "hold"
     r"""PHYRE's near misses (a brief touch, or one held 2.9 of the 3 s) are told apart by how
-    long the goal held (:func:`puzzles.score.hold_score`; ``benchmarks/phyre_objectives.py``
+    long the goal held (:func:`puzzles.score.hold_score`; ``research/phyre_objectives.py``
     compares the objectives on a training fold)."""
     effect_defaults = MappingProxyType({
         "counterfactual": True, "threshold": 100 * _PER_VT_PX, "scale": 100 * _PER_VT_PX,
@@ -63,7 +63,7 @@ class PhyreFamily(Family):
     r"""Counterfactual effects (each object's motion relative to its no-action motion: in
     many tasks the objects move whatever the ball does), the event distance and the
     velocity scale of Virtual Tools' definition in PHYRE's pixels, and 2 px as the least
-    displacement that counts (``benchmarks/phyre_effects.py`` measures how many candidates
+    displacement that counts (``research/phyre_effects.py`` measures how many candidates
     have an effect under each choice, on a training fold)."""
 
     palette = PHYRE_COLORS
