@@ -29,7 +29,7 @@ COLTYPE_CHECKER = 104
 """The collision type of the probes' sensor shapes."""
 
 
-class World(Protocol):
+class _ProbedWorld(Protocol):
     r"""What a probe reads off a world (a :class:`~puzzles.world.Simulation`): its space and
     the physics whose placement rule says what blocks a placement."""
 
@@ -149,7 +149,7 @@ class ToolProbe:
     :func:`~puzzles.geometry.translate`).
     """
 
-    def __init__(self, sim: World, parts: Sequence[Sequence[Sequence[float]]],
+    def __init__(self, sim: _ProbedWorld, parts: Sequence[Sequence[Sequence[float]]],
                  compiled: bool | None = None):
         self.space = sim.space
         self.body = pm.Body(1, 1)
@@ -175,7 +175,7 @@ class DiscProbe:
     r"""Overlap checks of discs of any radius at many points on an unchanging world (one
     sensor circle on a free body, moved and resized per query)."""
 
-    def __init__(self, sim: World, compiled: bool | None = None):
+    def __init__(self, sim: _ProbedWorld, compiled: bool | None = None):
         self.space = sim.space
         self.body = pm.Body(1, 1)
         self.shape = pm.Circle(self.body, 1.0)

@@ -6,7 +6,9 @@ masses, moments and shapes (virtual-tools-backbone, pymunk 6.4.0); each clock st
 float-accumulated clock by ``physics.clock_step`` and runs the substeps of
 ``physics.substep_rule``; goal timers read that clock; a placement is checked as
 ``physics.placement`` says (with Virtual Tools' rule the space is stepped by a hair before each
-part's overlap test, as the reference does).
+part's overlap test, as the reference does). The overlap tests and the touching query are the
+shape queries of :mod:`puzzles.probes`; the loop that runs a built world into a rollout is
+:func:`puzzles.stepping.simulate`.
 
 Chipmunk aborts the interpreter on a body whose mass or moment is not positive and finite;
 the spec's bounds keep them finite, and every body's mass and moment is checked here before it

@@ -1,4 +1,4 @@
-/* A rollout's per-step work for puzzles.rollout, in C: the recorder's row per clock step, the
+/* A rollout's per-step work for puzzles.stepping, in C: the recorder's row per clock step, the
  * settle rule's "is everything still?" test, and the whole clock-step loop that uses them.
  *
  * A rollout reads every dynamic body's position, angle and velocity at every clock step;
@@ -57,7 +57,7 @@ typedef void (*space_step_fn)(void *space, double dt);
 typedef unsigned char (*is_sleeping_fn)(void *body); /* Chipmunk's cpBool */
 typedef void (*set_double_fn)(void *body, double value);
 
-/* The state of puzzles.rollout.simulate's loop, shared with Python between calls of run_loop.
+/* The state of puzzles.stepping.simulate's loop, shared with Python between calls of run_loop.
  * The goal timers stay in Python: Python sets time_in (the running timer's start, -1 for none)
  * before each call, and the world's goal callbacks set events when a timer may have changed
  * (they fire inside Chipmunk's step), which hands the rest of that clock step back to Python.
@@ -164,7 +164,7 @@ static void record(rollout_loop *s, const body_reader *r, int frozen) {
     s->times[s->count++] = s->t;
 }
 
-/* The settle rule after a clock step, as puzzles.rollout: a still streak with no goal timer
+/* The settle rule after a clock step, as puzzles.stepping: a still streak with no goal timer
  * running freezes the world once it has lasted settle_limit seconds. */
 static void settle_step(rollout_loop *s, const body_reader *r) {
     if (s->time_in == -1.0 && all_still(r, s->n_bodies, s->bodies, s->speed2, s->angular)) {

@@ -1,8 +1,8 @@
-/* The collision-noise pre_solve callback of puzzles.noise, in C.
+/* The collision-noise pre_solve callback of puzzles.noise.collisions, in C.
  *
  * Chipmunk calls a pre_solve callback for every contact pair at every substep, so a Python
  * callback dominates a noisy rollout's time. This one does the same arithmetic as
- * puzzles.noise's Python callback, in the same order, on the same normal draws: the draws
+ * puzzles.noise.collisions's Python callback, in the same order, on the same normal draws: the draws
  * are served from a buffer that Python fills from the rollout's numpy Generator, in blocks of
  * the same size as the Python path's, so the two give bit-identical rollouts. The file must
  * be compiled without floating-point contraction (no fused multiply-add), which would round

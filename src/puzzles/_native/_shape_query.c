@@ -1,4 +1,4 @@
-/* Overlap queries of puzzles.world's placement probes, in C.
+/* Overlap queries of puzzles.probes' placement probes, in C.
  *
  * pymunk's Space.shape_query calls back into Python for every shape the query shape touches
  * and builds a ContactPointSet for it, while a probe only asks whether anything (or anything
