@@ -39,6 +39,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Annotated
 
+import pymunk as pm
 import typer
 from rich.console import Console
 from rich.table import Table
@@ -53,6 +54,7 @@ from puzzles.families import (
     load_puzzle,
     split_name,
 )
+from puzzles.geometry import translate
 from puzzles.levels import load_level
 from puzzles.paths import OutputPathError, check_output_file
 from puzzles.puzzle import Puzzle
@@ -342,10 +344,6 @@ def _illegal_reason(p: Puzzle, action) -> str:
 def _overlapped(p: Puzzle, placed: Placement) -> list[str]:
     r"""The objects a placement overlaps in the puzzle's fresh world, stepped once as the
     placement check steps it (sensors only if they block placements)."""
-    import pymunk as pm
-
-    from puzzles.geometry import translate
-
     rule = p.physics.placement
     sim = p.new_simulation()
     sim.space.step(rule.check_step)

@@ -23,9 +23,19 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from pik_kernel.dynamics.data import DataConfig, PuzzleData, load_puzzle_data, stack
+from pik_kernel.dynamics.data import (
+    GUIDED,
+    NONE,
+    DataConfig,
+    PuzzleData,
+    default_cache,
+    generate,
+    load_puzzle_data,
+    stack,
+)
 from pik_kernel.dynamics.network import UNIT, DynamicsNetwork, NetworkConfig
 from pik_kernel.dynamics.scene import SceneBank, ToolShape, puzzle_scene, tool_shape
+from pik_kernel.dynamics.weights import shipped_path, weights_name, write_checksum
 from puzzles.families import Family, get_family
 
 __all__ = ["TrainConfig", "TrainingSet", "family_data", "load_training_set", "per_template",
@@ -358,9 +368,6 @@ def train_family(family: str, out: Path, cache: Path | None = None,
     Returns:
         The training summary, with ``"weights"``: the written weights file.
     """
-    from pik_kernel.dynamics.data import default_cache, generate
-    from pik_kernel.dynamics.weights import shipped_path, weights_name, write_checksum
-
     fam = get_family(family)
     data_config = data_config or family_data(fam)
     if split is None:
@@ -412,8 +419,6 @@ def train_family(family: str, out: Path, cache: Path | None = None,
 def data_summary(cache: Path, names: Sequence[str], data_config: DataConfig) -> dict:
     r"""What the cached data of ``names`` hold: actions, and of them no action, solving (and
     how many tasks have any), failing, and the Sobol / perturbed shares."""
-    from pik_kernel.dynamics.data import GUIDED, NONE
-
     tot = {"tasks": 0, "actions": 0, "none": 0, "solving": 0, "failing": 0, "guided": 0,
            "tasks_with_solving": 0}
     for n in names:
