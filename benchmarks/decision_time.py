@@ -2,7 +2,7 @@
 
     python -m benchmarks.decision_time [--levels Basic,Catapult,Gap | all] [--seeds 2]
                                        [--agents causal-pik,causal-pik:python-noise]
-                                       [--variant 'NAME=AGENT:{"refit": "attempt"}']
+                                       [--variant 'NAME=AGENT:{"gp": {"gradients": "closed-form"}}']
 
 Agents take turns on the same (level, seed) episodes, so load on a shared machine hits them
 alike. An agent name with the suffix ``:python-noise`` is that agent with the mental

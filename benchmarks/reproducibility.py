@@ -24,7 +24,6 @@ import dataclasses
 import json
 import os
 import sys
-import warnings
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -102,20 +101,13 @@ def replay_episode(record: Mapping[str, Any], torch_threads: int | None = None) 
         torch_threads: if given, the agent's ``gp.torch_threads`` for the replay (a probe of
             torch's intra-op threads; agents without a GP ignore it).
     """
-    from pik_kernel.bench.levels import DEFAULT_FAMILY, load_puzzle
-    from pik_kernel.bench.registry import make_agent
-    from pik_kernel.bench.reproduce import _pin_simulator_effects  # the replay's own rule
+    from pik_kernel.bench.reproduce import rebuild  # the replay's own rule
 
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", DeprecationWarning)  # archives hold flat configs
-        agent = make_agent(record["agent_key"], record.get("config") or None)
-    _pin_simulator_effects(agent, record)
+    agent, puzzle = rebuild(record)
     config = getattr(agent, "config", None)
     if torch_threads is not None and hasattr(config, "gp"):
         agent.config = dataclasses.replace(
             config, gp=dataclasses.replace(config.gp, torch_threads=torch_threads))
-    puzzle = load_puzzle(record.get("puzzle_file") or record["puzzle"],
-                        record.get("family", DEFAULT_FAMILY))
     new = agent.solve(puzzle, record["max_attempts"], record["seed"]).to_dict()["attempts"]
     old = record["attempts"]
     first, what = first_divergence(old, new)

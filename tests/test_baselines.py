@@ -3,6 +3,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -93,8 +94,9 @@ def test_ssup_episodes_are_well_formed(basic, ssup_basic):
 
 
 def test_small_budgets_are_respected(basic):
-    for agent in (RandomAgent(), SSUPAgent(SSUPConfig.of(n_init_per_category=1,
-                                                                 max_sims_per_attempt=4))):
+    small = SSUPConfig.of(sampling={"num_prior_per_category": 1},
+                          deliberation={"max_sims_per_attempt": 4})
+    for agent in (RandomAgent(), SSUPAgent(small)):
         ep = agent.solve(basic, max_attempts=2, seed=3)
         _check_episode(ep, basic, agent.name, 2, 3)
 
@@ -127,24 +129,14 @@ def test_ssup_beats_random(basic, falling, ssup_basic, random_basic):
 def test_first_attempt_budget_applies_to_the_first_attempt_only(basic):
     # An unreachable first threshold makes the first deliberation spend its whole budget; the
     # later ones keep the default budget (attempt notes count the rollouts before each).
-    cfg = SSUPConfig.of(n_init_per_category=1, first_max_sims=40, first_action_threshold=1.0,
-                        action_threshold=1.0)
+    cfg = SSUPConfig.of(sampling={"num_prior_per_category": 1},
+                        deliberation={"first_max_sims": 40, "first_act_threshold": 1.0,
+                                      "act_threshold": 1.0})
     ep = SSUPAgent(cfg).solve(load_puzzle("SeeSaw"), max_attempts=2, seed=0)
     counts = [int(n.split(": ")[1].split()[0]) for n in ep.notes]
-    init = cfg.sampling.n_init_per_category * 3 * cfg.deliberation.n_sims
+    init = cfg.sampling.num_prior_per_category * 3 * cfg.deliberation.mental_samples
     assert counts[0] == init + 40
     assert len(counts) == 1 or counts[1] == cfg.deliberation.max_sims_per_attempt
-
-
-def test_counterfactual_ssup_imagines_only_worlds_where_doing_nothing_fails():
-    unsupport = load_puzzle("Unsupport")  # the noise alone solves most of its free worlds
-    ssup_noise = NoiseParams()  # 5 px: with less, a few worlds exhaust their redraws
-    free = _Run(SSUPAgent(SSUPConfig.of(noise=ssup_noise)), unsupport, 0).sim
-    kept = _Run(SSUPAgent(SSUPConfig.of(noise=ssup_noise, counterfactual=True)), unsupport,
-                0).sim
-    pool = range(SSUPConfig().mental.scene_pool)
-    assert any(free.baseline(s).solved for s in pool)
-    assert not any(kept.baseline(s).solved for s in pool)
 
 
 # ---- the update rule ------------------------------------------------------------------------
@@ -223,28 +215,32 @@ def test_running_stats_baseline():
 
 # ---- configuration --------------------------------------------------------------------------
 @pytest.mark.parametrize("field,value", [
-    ("n_init_per_category", -1), ("n_sims", 0), ("n_sims", 2.0), ("action_threshold", 1.5),
+    ("num_prior_per_category", -1), ("mental_samples", 0), ("mental_samples", 2.0),
+    ("act_threshold", 1.5),
     ("max_sims_per_attempt", 2), ("epsilon", -0.1), ("epsilon", float("nan")),
     ("learning_rate", 0.0), ("real_weight", -1.0), ("advantage_clip", float("inf")),
     ("min_reward_std", 0.0), ("init_std", 1.0), ("min_std", 200.0), ("max_std", -1.0),
     ("prior_sigma", 0.0), ("prior_mode", "uniform"), ("noise", 0.1), ("scene_pool", 3),
-    ("retry_radius", -1.0), ("max_policy_tries", 0), ("n_sims", True),
-    ("first_max_sims", 2), ("first_max_sims", 8.0), ("first_action_threshold", 1.5),
+    ("retry_radius", -1.0), ("max_policy_tries", 0), ("mental_samples", True),
+    ("first_max_sims", 2), ("first_max_sims", 8.0), ("first_act_threshold", 1.5),
     ("settle", 1.0), ("settle", {"speed": 1.0, "tme": 2.0}), ("reward", "distance"),
     ("prior_weights", "mass"),
 ])
 def test_bad_config_raises_naming_the_field(field, value):
-    where = "MentalConfig" if field in ("noise", "settle") else "SSUPConfig"  # shared section
+    # the shared section's own check, or the settle rule's fields named under it
+    where = "(MentalConfig|SSUPConfig.mental)" if field in ("noise", "settle") else "SSUPConfig"
+    section = next(f.name for f in dataclasses.fields(SSUPConfig)
+                   if field in {g.name for g in dataclasses.fields(getattr(SSUPConfig(), f.name))})
     with pytest.raises(ValueError, match=f"{where}.{field}"):
-        SSUPConfig.of(**{field: value})
+        SSUPConfig.of(**{section: {field: value}})
 
 
 def test_default_config_is_valid():
     cfg = SSUPConfig()
-    n = cfg.deliberation.n_sims
+    n = cfg.deliberation.mental_samples
     assert n <= cfg.deliberation.max_sims_per_attempt and n <= cfg.mental.scene_pool
     with pytest.raises(ValueError, match="config"):
-        SSUPAgent(config={"n_sims": 4})
+        SSUPAgent(config={"mental_samples": 4})
 
 
 # ---- the prior ------------------------------------------------------------------------------
@@ -347,17 +343,18 @@ def test_published_preset_follows_the_paper():
     assert (noise.collision_direction, noise.collision_elasticity) == (0.2, 0.2)
     assert not noise.scene_noise  # collisions only
     d = c.deliberation
-    assert (d.n_sims, d.max_sims_per_attempt, d.first_max_sims, d.reward) == (4, 20, None,
-                                                                             "published")
+    assert (d.mental_samples, d.max_sims_per_attempt, d.first_max_sims, d.reward) == (
+        4, 20, None, "published")
     assert c.sampling.prior_mode == "above-below"
     assert published_ssup().config == c
-    agent = build_agent(agent_factory("ssup-published"), {"action_threshold": 0.5})
-    assert agent.config.deliberation.action_threshold == 0.5
+    agent = build_agent(agent_factory("ssup-published"),
+                        {"deliberation": {"act_threshold": 0.5}})
+    assert agent.config.deliberation.act_threshold == 0.5
     assert agent.config.mental.noise == noise
 
 
 def test_a_failed_placement_is_imagined_with_the_other_tools(basic):
-    run = _Run(SSUPAgent(SSUPConfig.of(other_tools=True)), basic, 0)
+    run = _Run(SSUPAgent(SSUPConfig.of(policy={"other_tools": True})), basic, 0)
     run.pool = run.initialise()
     run.chosen = (run.pool[0], "best")
     failed = Action("obj1", 250.0, 400.0)  # far from the ball: fails
@@ -366,7 +363,7 @@ def test_a_failed_placement_is_imagined_with_the_other_tools(basic):
     run.observe(1, failed, rollout, 0.0)
     others = [c.action for c in run.pool[-2:]]
     assert others == [Action("obj2", 250.0, 400.0), Action("obj3", 250.0, 400.0)]
-    assert run.n_rollouts == before[0] + 2 * run.cfg.deliberation.n_sims
+    assert run.n_rollouts == before[0] + 2 * run.cfg.deliberation.mental_samples
     assert run.stats.n == before[1] + 3  # the real outcome and the two imagined ones
     off = _Run(SSUPAgent(), basic, 0)
     off.pool, off.chosen = [], (run.chosen[0], "best")
@@ -383,7 +380,7 @@ def test_reproduction_is_the_published_preset_with_the_archived_choices():
     assert build_agent(agent_factory("ssup-published"), archived).config == \
         SSUPConfig.reproduction()
     assert build_agent(agent_factory("ssup-reproduction")).config == SSUPConfig.reproduction()
-    assert SSUPConfig.reproduction(other_tools=False).policy.other_tools is False
+    assert SSUPConfig.reproduction(policy={"other_tools": False}).policy.other_tools is False
 
 
 def test_published_ssup_runs_an_episode(basic):

@@ -431,7 +431,8 @@ def test_gzipped_results_read_like_plain(tmp_path):
     plain.write_text("".join(json.dumps(r) + "\n" for r in records))
     packed = tmp_path / "r.jsonl.gz"
     packed.write_bytes(gzip.compress(plain.read_bytes()))
-    assert bench.read_results(packed) == bench.read_results(plain) == records
+    today = [{**r, "format": bench.RECORD_FORMAT} for r in records]  # read as today's
+    assert bench.read_results(packed) == bench.read_results(plain) == today
 
 
 def test_resuming_with_other_agent_defaults_is_refused(tmp_path, monkeypatch):
@@ -497,7 +498,7 @@ def test_levels_from_puzzle_files(fake, tmp_path):
     write_vt_level(load_puzzle_spec("Basic"), vt_file)
     assert bench.level_sources(f"Basic,{mine},{vt_file}") == {
         "Basic": "Basic", "MyGap": str(mine.resolve()), "VTBasic": str(vt_file.resolve())}
-    assert bench.load_level(str(mine)).name == "MyGap"
+    assert bench.load_puzzle(str(mine)).name == "MyGap"
     out = tmp_path / "r.jsonl"
     recs = run_benchmark(fake, ["Basic", str(mine), str(vt_file)], 2, out, n_jobs=1,
                          progress=False)

@@ -22,8 +22,8 @@ from pik_kernel.bench.cli import app
 from pik_kernel.bench.errors import BenchmarkError
 from puzzles.families import FAMILIES, UnknownPuzzleError, get_family, register_family
 
-SMALL_BO = dict(num_candidates=32, prior_candidates=8, num_prior=4, first_mental_rounds=2,
-                mental_samples=2, num_top=3)
+SMALL_BO = {"candidates": {"num_candidates": 32, "prior_candidates": 8, "num_prior": 4},
+            "deliberation": {"first_mental_rounds": 2, "mental_samples": 2, "num_top": 3}}
 
 
 @pytest.fixture(scope="module")
@@ -63,7 +63,8 @@ def test_the_tiny_family_is_solvable_but_not_trivially():
 
 @pytest.mark.parametrize("agent", [
     RandomAgent(),
-    SSUPAgent(SSUPConfig.of(n_init_per_category=2, first_max_sims=16, max_sims_per_attempt=8)),
+    SSUPAgent(SSUPConfig.of(sampling={"num_prior_per_category": 2},
+                            deliberation={"first_max_sims": 16, "max_sims_per_attempt": 8})),
     CausalPIKAgent(CausalPIKConfig.of(**SMALL_BO)),
     RBFBOAgent(CausalPIKConfig.of(**SMALL_BO)),
 ], ids=["random", "ssup", "causal-pik", "rbf"])

@@ -120,7 +120,7 @@ def test_a_category_is_refused(phyre):
 
 def test_ssup_on_phyre_uses_the_ball_prior_and_pixel_spreads(phyre):
     puzzle = phyre[TASKS[0]]
-    run = _Run(SSUPAgent(SSUPConfig.of(n_init_per_category=1)), puzzle, 0)
+    run = _Run(SSUPAgent(SSUPConfig.of(sampling={"num_prior_per_category": 1})), puzzle, 0)
     assert isinstance(run.prior, BallObjectPrior) and "BallObjectPrior" in run.notes[0]
     run.initialise()
     pol = run.policy
@@ -136,7 +136,8 @@ def test_ssup_on_phyre_uses_the_ball_prior_and_pixel_spreads(phyre):
 
 def test_an_ssup_episode_on_phyre_records_only_valid_attempts(phyre):
     puzzle = phyre[TASKS[0]]
-    cfg = SSUPConfig.of(n_init_per_category=2, first_max_sims=8, max_sims_per_attempt=8)
+    cfg = SSUPConfig.of(sampling={"num_prior_per_category": 2},
+                        deliberation={"first_max_sims": 8, "max_sims_per_attempt": 8})
     ep = SSUPAgent(cfg).solve(puzzle, max_attempts=3, seed=0)
     assert 1 <= len(ep.attempts) <= 3
     assert not any("invalid" in n for n in ep.notes)

@@ -10,7 +10,7 @@ import sys
 import pytest
 import torch
 
-from pik_kernel.bench.levels import load_level
+from pik_kernel.bench.levels import load_puzzle
 from pik_kernel.bench.registry import make_agent
 
 # Unsolved within these attempts by this seed (so every attempt runs), and cheap.
@@ -18,10 +18,10 @@ LEVEL, SEED, ATTEMPTS = "Bridge", 29, 3
 
 _EPISODE_SCRIPT = """
 import json, sys
-from pik_kernel.bench.levels import load_level
+from pik_kernel.bench.levels import load_puzzle
 from pik_kernel.bench.registry import make_agent
 level, seed, attempts = sys.argv[1], int(sys.argv[2]), int(sys.argv[3])
-episode = make_agent("causal-pik").solve(load_level(level), attempts, seed)
+episode = make_agent("causal-pik").solve(load_puzzle(level), attempts, seed)
 print(json.dumps(episode.to_dict()["attempts"]))
 """
 
@@ -32,7 +32,7 @@ def _decisions(attempts):
 
 
 def _episode(seed=SEED):
-    episode = make_agent("causal-pik").solve(load_level(LEVEL), ATTEMPTS, seed)
+    episode = make_agent("causal-pik").solve(load_puzzle(LEVEL), ATTEMPTS, seed)
     return _decisions(episode.to_dict()["attempts"])
 
 

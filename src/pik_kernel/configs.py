@@ -1,9 +1,10 @@
-r"""Nested, frozen agent configs, and the flat field names they had before.
+r"""Setting the sections of a nested, frozen agent config.
 
-An agent's config is a frozen dataclass of sections (themselves frozen dataclasses). Every field
-of a section can also be set by its own name (:func:`replace_flat`, ``Config.of(**fields)``),
-which is how configs were written before the sections existed; a config class may map older
-names that differ (``RENAMED = {"effect_noise": "effects.noise"}``).
+An agent's config is a frozen dataclass of sections (themselves frozen dataclasses, whose fields
+may be frozen dataclasses again: a noise model, a prior). :func:`replace_sections` returns a
+config with some of them changed, each given as an instance or as a mapping of its fields (the
+JSON form ``pik-bench --config`` takes: ``{"deliberation": {"num_top": 3}}``). A field is only
+ever set through its section: one name per knob.
 """
 
 from __future__ import annotations
@@ -12,57 +13,67 @@ import dataclasses
 from collections.abc import Mapping
 from typing import Any, TypeVar
 
-__all__ = ["field_path", "flat_fields", "replace_flat"]
+from puzzles.suggest import close_names, suggestion
+
+__all__ = ["UnknownFieldError", "replace_sections"]
 
 C = TypeVar("C")
 
 
-def flat_fields(config_type: type) -> dict[str, str]:
-    r"""``{field: section}`` for every field of every section of ``config_type``."""
-    out: dict[str, str] = {}
-    for section in dataclasses.fields(config_type):
-        sub = section.default_factory() if section.default_factory is not dataclasses.MISSING \
-            else section.default
-        if dataclasses.is_dataclass(sub):
-            for f in dataclasses.fields(sub):
-                out.setdefault(f.name, section.name)
-    return out
+class UnknownFieldError(ValueError):
+    r"""A config was given a field it does not have (the message names the field, where it
+    was given, a close name if there is one, and the fields there are)."""
 
 
-def field_path(config_type: type, name: str) -> tuple[str, str] | None:
-    r"""``(section, field)`` that a field given by its own (or older, ``RENAMED``) name sets,
-    or ``None`` if no section has it."""
-    renamed = getattr(config_type, "RENAMED", {})
-    if name in renamed:
-        section, field = renamed[name].split(".")
-        return section, field
-    section = flat_fields(config_type).get(name)
-    return None if section is None else (section, name)
+def _is_config(value: Any) -> bool:
+    return dataclasses.is_dataclass(value) and not isinstance(value, type)
 
 
-def replace_flat(config: C, values: Mapping[str, Any]) -> C:
-    r"""``config`` with fields set by name: section names take a section (or a dict of its
-    fields), other names go to the section that holds them (:func:`flat_fields`).
+def _hint(config: Any, name: str) -> str:
+    r"""Did-you-mean for an unknown field of ``config``: its own fields, and its sections'
+    fields by their dotted names (``num_topp``: ``deliberation.num_top``)."""
+    fields = [f.name for f in dataclasses.fields(config)]
+    dotted = {f: f for f in fields}
+    for section in fields:
+        value = getattr(config, section)
+        if _is_config(value):
+            for f in dataclasses.fields(value):
+                dotted.setdefault(f.name, f"{section}.{f.name}")
+    return suggestion([dotted[f] for f in close_names(name, dotted)])
+
+
+def replace_sections(config: C, values: Mapping[str, Any], where: str | None = None) -> C:
+    r"""``config`` with fields replaced, recursively: a mapping given for a field that holds a
+    frozen dataclass sets that dataclass's fields; anything else replaces the field (a JSON
+    list becomes a tuple where the field holds a tuple).
+
+    Args:
+        config: a frozen dataclass (an agent config, or one of its sections).
+        values: ``{field: value}``, e.g. ``{"mental": {"settle": None}}``.
+        where: the name errors give ``config`` (default its class name).
+
+    Returns:
+        The new config (the dataclasses' own checks run on it).
 
     Raises:
-        ValueError: a name that no section has (the message lists the sections).
+        UnknownFieldError: a name ``config`` (or the section it is given for) has no field
+            for; a field given outside its section is told its dotted name.
     """
-    sections: dict[str, dict[str, Any]] = {}
-    top: dict[str, Any] = {}
+    where = where or type(config).__name__
     names = {f.name for f in dataclasses.fields(config)}
-    for key, value in values.items():
-        path = field_path(type(config), key)
-        if key in names and path is None:
-            top[key] = value
-        elif path is not None:
-            sections.setdefault(path[0], {})[path[1]] = value
-        else:
-            raise ValueError(f"{type(config).__name__} has no field {key!r}; sections are "
-                             f"{sorted(names)}")
-    for name, value in list(top.items()):
-        if isinstance(value, Mapping):  # a section given as a dict of its fields
-            top[name] = dataclasses.replace(getattr(config, name), **value)
-    for name, fields in sections.items():
-        base = top.get(name, getattr(config, name))
-        top[name] = dataclasses.replace(base, **fields)
-    return dataclasses.replace(config, **top)
+    unknown = sorted(set(values) - names)
+    if unknown:
+        given = ", ".join(f"{u}{_hint(config, u)}" for u in unknown)
+        raise UnknownFieldError(f"unknown config field(s) {given} of {where} "
+                                f"({type(config).__name__}); fields are: "
+                                f"{', '.join(sorted(names))}")
+    return dataclasses.replace(config, **{k: _replaced(getattr(config, k), v, f"{where}.{k}")
+                                          for k, v in values.items()})
+
+
+def _replaced(current: Any, value: Any, where: str) -> Any:
+    if _is_config(current) and isinstance(value, Mapping):
+        return replace_sections(current, value, where)
+    if isinstance(current, tuple) and isinstance(value, list):
+        return tuple(value)
+    return value

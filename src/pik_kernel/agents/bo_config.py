@@ -3,20 +3,21 @@ r"""The configuration of the Bayesian-optimisation loop shared by Causal-PIK and
 :class:`CausalPIKConfig` is frozen and nested: where candidates come from
 (:class:`CandidateConfig`), how each attempt is deliberated (:class:`DeliberationConfig`), the GP
 (:class:`GPConfig`), the effect model (:class:`EffectsConfig`) and mental simulation
-(:class:`~pik_kernel.agents.mental.MentalConfig`, shared with SSUP). Any field may also be set by
-its own name: ``CausalPIKConfig.of(num_candidates=64, settle=None)``. The results behind each
-default are in ``docs/results.md``; the archived configurations in ``docs/results/MANIFEST.json``.
+(:class:`~pik_kernel.agents.mental.MentalConfig`, shared with SSUP). A field is set through its
+section: ``CausalPIKConfig.of(candidates={"num_candidates": 64}, mental={"settle": None})``. The
+results behind each default are in ``docs/results.md``; the archived configurations in
+``docs/results/MANIFEST.json``.
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field, replace
-from typing import Any, ClassVar, Literal
+from typing import Any, Literal
 
 from pik_kernel.agents.checks import check_choice, check_int, check_real
 from pik_kernel.agents.mental import MentalConfig
-from pik_kernel.configs import replace_flat
+from pik_kernel.configs import replace_sections
 from pik_kernel.effects import EffectParams
 from puzzles.actions import UniformPrior
 from puzzles.noise import NoiseParams
@@ -49,9 +50,6 @@ class CandidateConfig:
             dropped; 0 drops them.
         prior_candidates: candidates drawn from ``prior`` in addition to the Sobol points, so
             that the acquisition also sees many actions where the prior says useful ones are.
-        refresh: draw new candidates (the next Sobol points of the same sequence and new
-            prior samples) before every attempt after the first, instead of keeping the first
-            attempt's all episode; cheap with the network's effects.
         prior: the action prior (SSUP's :class:`~puzzles.priors.ObjectPrior` for
             tool placements, or :class:`~puzzles.actions.UniformPrior`); on a space it cannot
             sample, the space's own :meth:`~puzzles.actions.ActionSpace.default_prior` is used
@@ -63,7 +61,6 @@ class CandidateConfig:
     num_candidates: int = 250
     snap: float = 60.0
     prior_candidates: int = 250
-    refresh: bool = False
     prior: ObjectPrior | UniformPrior = field(default_factory=_default_prior)
 
     def __post_init__(self) -> None:
@@ -153,10 +150,6 @@ class GPConfig:
         torch_threads: torch intra-op threads during an episode (restored after); ``None``
             leaves torch's setting. The GP's matrices are tiny, so thread synchronisation costs
             more than it saves: 1.
-        refit: when the hyperparameters are fitted: ``"round"``, before every round of mental
-            simulation; ``"attempt"``, in the first round of each attempt only, the later
-            rounds conditioning the GP on their new estimates with those hyperparameters held
-            fixed (20 rounds before a first attempt then cost one fit, not 20).
         gradients: how a fit gets the marginal likelihood's gradient: ``"autograd"`` (torch's
             autograd on the dense loss, bitwise BoTorch's values) or ``"closed-form"``
             (:mod:`pik_kernel.analytic_mll`, for the Causal-PIK GP; the same values to
@@ -168,7 +161,6 @@ class GPConfig:
     jitter: float = 1e-3
     robust_min_noise: float = 1e-2
     torch_threads: int | None = 1
-    refit: Literal["round", "attempt"] = "round"
     gradients: Literal["autograd", "closed-form"] = "autograd"
 
     def __post_init__(self) -> None:
@@ -176,7 +168,6 @@ class GPConfig:
         check_real("GPConfig.jitter", self.jitter, strict=True)
         check_real("GPConfig.robust_min_noise", self.robust_min_noise, strict=True)
         check_int("GPConfig.torch_threads", self.torch_threads, allow_none=True)
-        check_choice("GPConfig.refit", self.refit, ("round", "attempt"))
         check_choice("GPConfig.gradients", self.gradients, ("autograd", "closed-form"))
 
 
@@ -233,33 +224,32 @@ class CausalPIKConfig:
     effects: EffectsConfig = field(default_factory=EffectsConfig)
     mental: MentalConfig = field(default_factory=MentalConfig)
 
-    RENAMED: ClassVar[dict[str, str]] = {
-        "noise": "mental.noise", "candidate_snap": "candidates.snap",
-        "effect_noise": "effects.noise",
-        "effect_params": "effects.params", "effect_model": "effects.model"}
+    @classmethod
+    def of(cls, **sections: Any) -> CausalPIKConfig:
+        r"""The default config with sections changed, each given as a section or a mapping of
+        its fields (``CausalPIKConfig.of(candidates={"num_candidates": 64})``; see
+        :func:`~pik_kernel.configs.replace_sections`)."""
+        return replace_sections(cls(), sections)
 
     @classmethod
-    def of(cls, **fields: Any) -> CausalPIKConfig:
-        r"""The default config with fields set by their own names
-        (``CausalPIKConfig.of(num_candidates=64, settle=None)``)."""
-        return replace_flat(cls(), fields)
-
-    @classmethod
-    def paper(cls, **fields: Any) -> CausalPIKConfig:
+    def paper(cls, **sections: Any) -> CausalPIKConfig:
         r"""The paper's loop: 500 Sobol candidates with illegal ones dropped, the isotropic
         50 px object prior, SSUP's mental noise run to the time limit, one round per attempt,
         and only real outcomes added to the GP.
 
         Args:
-            fields: fields to change from that configuration (by their own names).
+            sections: sections to change from that configuration (as for :meth:`of`).
         """
-        base = dict(num_candidates=500, prior_candidates=0, candidate_snap=0.0,
-                    prior=ObjectPrior(), noise=NoiseParams(), learn_from_mental=False,
-                    first_mental_rounds=None, act_threshold=math.inf, settle=None)
-        return replace_flat(cls(), {**base, **fields})
+        paper = replace_sections(cls(), {
+            "candidates": {"num_candidates": 500, "prior_candidates": 0, "snap": 0.0,
+                           "prior": ObjectPrior()},
+            "deliberation": {"learn_from_mental": False, "first_mental_rounds": None,
+                             "act_threshold": math.inf},
+            "mental": {"noise": NoiseParams(), "settle": None}})
+        return replace_sections(paper, sections)
 
     @classmethod
-    def paper_reading(cls, **fields: Any) -> CausalPIKConfig:
+    def paper_reading(cls, **sections: Any) -> CausalPIKConfig:
         r"""Our reading of what the paper's loop must have done to reach its published score:
         :meth:`paper` where the paper states a number (its 500 Sobol candidates with illegal
         ones dropped, the isotropic object prior, SSUP's mental noise, the 5 best candidates
@@ -270,15 +260,18 @@ class CausalPIKConfig:
         evidence is the ablation ladder in ``docs/results.md``.
 
         Args:
-            fields: fields to change from that configuration (by their own names).
+            sections: sections to change from that configuration (as for :meth:`of`).
         """
-        defaults = cls().deliberation
-        base = dict(learn_from_mental=True, first_mental_rounds=defaults.first_mental_rounds,
-                    act_threshold=defaults.act_threshold, settle=cls().mental.settle)
-        return cls.paper(**{**base, **fields})
+        defaults = cls()
+        reading = cls.paper(
+            deliberation={"learn_from_mental": True,
+                          "first_mental_rounds": defaults.deliberation.first_mental_rounds,
+                          "act_threshold": defaults.deliberation.act_threshold},
+            mental={"settle": defaults.mental.settle})
+        return replace_sections(reading, sections)
 
     @classmethod
-    def fast(cls, **fields: Any) -> CausalPIKConfig:
+    def fast(cls, **sections: Any) -> CausalPIKConfig:
         r"""The defaults with two cheaper options: imagined physics in steps twice as long
         (``mental.substep_factor=2``) and the GP fits' closed-form gradients
         (``gp.gradients="closed-form"``). The agent then imagines a coarser world than the
@@ -286,12 +279,10 @@ class CausalPIKConfig:
         not the defaults' (``docs/results.md`` compares the two).
 
         Args:
-            fields: fields to change from that configuration (by their own names).
+            sections: sections to change from that configuration (as for :meth:`of`).
         """
-        base = cls()
-        base = replace(base, mental=replace(base.mental, substep_factor=2),
-                       gp=replace(base.gp, gradients="closed-form"))
-        return replace_flat(base, fields)
+        fast = cls.of(mental={"substep_factor": 2}, gp={"gradients": "closed-form"})
+        return replace_sections(fast, sections)
 
     def __post_init__(self) -> None:
         pool = self.mental.scene_pool

@@ -99,7 +99,6 @@ class _State:
     mental_calls: int = 0
     rounds: int = 0  # rounds of mental simulation so far
     hyper: dict[str, Tensor] = field(default_factory=dict)
-    fitted_for: int | None = None  # the attempt the hyperparameters were last fitted for
     timings: dict[str, float] = field(default_factory=dict)
     seed: int = 0
 
@@ -142,24 +141,22 @@ class BOAgent(BaseAgent):
         """
         raise NotImplementedError
 
-    def _fit(self, state: _State, robust: bool, attempt: int) -> Model:
+    def _fit(self, state: _State, robust: bool) -> Model:
         gp = self.config.gp
-        fit = gp.refit == "round" or state.fitted_for != attempt
         model = fit_model(lambda X, Y, likelihood: self.make_model(X, Y, state.effects,
                                                                    likelihood, state.space),
                           state.train_X, state.train_Y, robust=robust, jitter=gp.jitter,
-                          min_noise=gp.robust_min_noise, warm_state=state.hyper, fit=fit,
+                          min_noise=gp.robust_min_noise, warm_state=state.hyper,
                           closed_form=gp.gradients == "closed-form")
-        if not robust and fit:
+        if not robust:
             state.hyper = {k: v.detach().clone() for k, v in model.named_parameters()}
-            state.fitted_for = attempt
         return model
 
     def _acquisition(self, state: _State, robust: bool, attempt: int) -> Tensor:
         r"""UCB values of the ``m`` candidates (``m``), fitting the model first."""
         with robust_retry(robust, self.config.gp.jitter):
             t = time.perf_counter()
-            model = self._fit(state, robust, attempt)
+            model = self._fit(state, robust)
             t = state.tick("fit", t)
             acq = UpperConfidenceBound(model, beta=self.config.deliberation.beta)
             with torch.no_grad():
@@ -173,8 +170,7 @@ class BOAgent(BaseAgent):
     def _mental_score(self, state: _State, action: Any, seeds: list[int]) -> float:
         t = time.perf_counter()
         state.mental_calls += len(seeds)
-        value = mental_score(state.puzzle, state.mental, action, seeds,
-                             self.config.mental.counterfactual)
+        value = mental_score(state.puzzle, state.mental, action, seeds)
         state.imagined[action] = value
         state.tick("mental", t)
         return value
@@ -363,9 +359,6 @@ class _Deliberation:
 
     def decide(self, attempt: int) -> Any:
         s = self.state
-        cc = self.agent.config.candidates
-        if cc.refresh and attempt > 1:  # fresh Sobol points further along the same sequence
-            self.agent._new_candidates(s, s.seed, self.rng, skip=(attempt - 1) * cc.num_candidates)
         action = self.agent._decide(s, attempt, self.rng, self.notes)
         imagined = s.imagined.get(action)
         self.notes.append(f"attempt {attempt}: " + ", ".join(

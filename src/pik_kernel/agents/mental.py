@@ -2,8 +2,8 @@ r"""Mental simulation as Causal-PIK and SSUP both configure it: one shared confi
 
 An agent imagines outcomes in a noisy copy of the puzzle (:class:`puzzles.noise.MentalSimulator`)
 and scores them (:func:`puzzles.score.mental_score`). :class:`MentalConfig` holds every knob of
-that: the noise, when a rollout may stop early, whether imagined worlds are conditioned on the
-no-action outcome, and how many noisy worlds an episode draws from.
+that: the noise, when a rollout may stop early, how many noisy worlds an episode draws from and
+how coarse its physics steps are.
 """
 
 from __future__ import annotations
@@ -35,9 +35,6 @@ class MentalConfig:
             (:class:`~puzzles.rollout.SettleRule`; ``None``: run to the time limit). Collision
             noise keeps resting contacts from ever sleeping, so without it most imagined
             failures run the full time limit.
-        counterfactual: imagine only worlds where doing nothing fails, as it does in the real
-            one, and score each rollout against its own world's no-action rollout
-            (:func:`puzzles.score.imagined_score`).
         scene_pool: draw the noisy worlds from a pool of this many per episode (each built
             once) instead of fresh ones; ``None``: fresh worlds. How an agent draws from the
             pool is the agent's (Causal-PIK: in turn; SSUP: at random).
@@ -52,7 +49,6 @@ class MentalConfig:
 
     noise: NoiseParams = field(default_factory=mental_noise)
     settle: SettleRule | None = field(default_factory=SettleRule)
-    counterfactual: bool = False
     scene_pool: int | None = None
     substep_factor: int = 1
 
@@ -60,9 +56,6 @@ class MentalConfig:
         if not isinstance(self.noise, NoiseParams):
             raise ValueError(f"MentalConfig.noise must be a NoiseParams, got {self.noise!r}")
         object.__setattr__(self, "settle", SettleRule.coerce(self.settle, "MentalConfig.settle"))
-        if not isinstance(self.counterfactual, bool):
-            raise ValueError(f"MentalConfig.counterfactual must be True or False, "
-                             f"got {self.counterfactual!r}")
         object.__setattr__(self, "scene_pool", check_int("MentalConfig.scene_pool",
                                                          self.scene_pool, allow_none=True))
         object.__setattr__(self, "substep_factor", check_int("MentalConfig.substep_factor",
@@ -71,5 +64,4 @@ class MentalConfig:
     def simulator(self, puzzle: Puzzle, seed: int) -> MentalSimulator:
         r"""The episode's mental simulator of ``puzzle``."""
         return MentalSimulator(puzzle, self.noise, seed=seed, settle=self.settle,
-                               condition_on_baseline=self.counterfactual,
                                substep_factor=self.substep_factor)

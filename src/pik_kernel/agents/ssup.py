@@ -13,7 +13,7 @@ supports flexible tool use and physical reasoning* (PNAS 117(47):29302, 2020):
   (:meth:`~puzzles.actions.ActionSpace.default_prior`: PHYRE's ball space gives
   :class:`~puzzles.families.phyre.priors.BallObjectPrior`, others uniform actions), and the
   policy is one Gaussian over the action's continuous values (PHYRE: ``x, y, r``).
-* **Simulate.** Each candidate is rolled out ``n_sims`` times in a noisy mental simulator
+* **Simulate.** Each candidate is rolled out ``mental_samples`` times in a noisy mental simulator
   (:class:`~puzzles.noise.MentalSimulator`, SSUP's noise model) and its reward is the mean
   :func:`puzzles.score.score` of those rollouts (1 when solved, less the further the target
   stays from the goal).
@@ -27,10 +27,10 @@ supports flexible tool use and physical reasoning* (PNAS 117(47):29302, 2020):
   standard deviation of the rewards. Real outcomes weigh ``w = real_weight`` times more than
   imagined ones.
 
-The policy is initialised from the prior: ``n_init_per_category`` prior samples per category
+The policy is initialised from the prior: ``num_prior_per_category`` prior samples per category
 (tool) are simulated, each category's Gaussian is centred on its best sample, and the policy is
 updated from all of them. Before each real attempt the agent keeps sampling and simulating; it
-acts as soon as an estimate reaches ``action_threshold``, or, after ``max_sims_per_attempt``
+acts as soon as an estimate reaches ``act_threshold``, or, after ``max_sims_per_attempt``
 noisy rollouts without one, with the best action imagined for this attempt.
 
 Differences from the paper (all documented on :class:`SSUPConfig`): the reward is the project's
@@ -46,14 +46,15 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field, replace
-from typing import Any, ClassVar
+from typing import Any
 
 import numpy as np
 
 from pik_kernel.agents.base import BaseAgent
+from pik_kernel.agents.bo_config import CausalPIKConfig
 from pik_kernel.agents.checks import check_choice, check_int, check_real
 from pik_kernel.agents.mental import MentalConfig
-from pik_kernel.configs import replace_flat
+from pik_kernel.configs import replace_sections
 from puzzles.actions import ActionSpace
 from puzzles.noise import NoiseParams
 from puzzles.priors import MODES as PRIOR_MODES
@@ -64,7 +65,8 @@ from puzzles.rollout import Rollout
 from puzzles.score import mental_score, ssup_reward
 
 __all__ = ["GaussianMixturePolicy", "PolicyConfig", "RunningStats", "SSUPAgent", "SSUPConfig",
-           "SSUPDeliberation", "SamplingConfig", "published_ssup", "reproduced_ssup"]
+           "SSUPDeliberation", "SamplingConfig", "causal_pik_first_rollouts",
+           "matched_first_budget", "published_ssup", "reproduced_ssup"]
 
 
 @dataclass(frozen=True)
@@ -72,8 +74,9 @@ class SamplingConfig:
     r"""Where SSUP's candidates come from.
 
     Attributes:
-        n_init_per_category: prior samples per category (tool) simulated to initialise the
-            policy (the paper initialises with a few per tool).
+        num_prior_per_category: prior samples per category (tool) simulated to initialise the
+            policy (the paper initialises with a few per tool); Causal-PIK's ``num_prior``
+            counts its initial prior actions in all.
         epsilon: probability that a candidate comes from the prior instead of the policy
             (epsilon-greedy exploration).
         prior_mode: shape of :class:`~puzzles.priors.ObjectPrior` (tool
@@ -95,11 +98,9 @@ class SamplingConfig:
             proportion to the object's area; :class:`~puzzles.priors.ObjectPrior`).
         prior_keep_choice: an illegal prior draw redraws only its position, around the same
             object, on the same side, with the same tool (``ObjectPrior.keep_choice``).
-        prior_reach: ``"above-below"``: the sd (px) of a draw's distance from the object's
-            edge (``ObjectPrior.reach``); ``None``: uniform over the whole side.
     """
 
-    n_init_per_category: int = 3
+    num_prior_per_category: int = 3
     epsilon: float = 0.3
     prior_mode: str = "band"
     prior_sigma: float = 25.0
@@ -108,21 +109,60 @@ class SamplingConfig:
     max_policy_tries: int = 50
     prior_weights: str = "uniform"
     prior_keep_choice: bool = False
-    prior_reach: float | None = None
 
     def __post_init__(self) -> None:
         check_choice("SSUPConfig.prior_weights", self.prior_weights, PRIOR_WEIGHTS)
-        check_int("SSUPConfig.n_init_per_category", self.n_init_per_category, low=0)
+        check_int("SSUPConfig.num_prior_per_category", self.num_prior_per_category, low=0)
         check_int("SSUPConfig.max_policy_tries", self.max_policy_tries)
         check_real("SSUPConfig.epsilon", self.epsilon, 0, 1)
         check_choice("SSUPConfig.prior_mode", self.prior_mode, PRIOR_MODES)
         check_real("SSUPConfig.prior_sigma", self.prior_sigma, strict=True)
         check_real("SSUPConfig.snap", self.snap)
         check_real("SSUPConfig.retry_radius", self.retry_radius)
-        check_real("SSUPConfig.prior_reach", self.prior_reach, strict=True, allow_none=True)
 
 
 REWARDS = ("score", "published")
+
+VT_TOOLS = 3
+"""Categories (tools) of a Virtual Tools level: the level kind :func:`matched_first_budget`
+matches Causal-PIK's budget on."""
+
+
+def causal_pik_first_rollouts(config: CausalPIKConfig) -> int:
+    r"""Noisy mental rollouts Causal-PIK with ``config`` runs before its first attempt if no
+    round stops early: its prior actions' (``num_prior * prior_samples``) and its first
+    attempt's rounds' (``rounds(1) * num_top * mental_samples``)."""
+    c, d = config.candidates, config.deliberation
+    return c.num_prior * c.prior_samples + d.rounds(1) * d.num_top * d.mental_samples
+
+
+def matched_first_budget(causal_pik: CausalPIKConfig | None = None,
+                         sampling: SamplingConfig | None = None,
+                         mental_samples: int | None = None, categories: int = VT_TOOLS) -> int:
+    r"""SSUP's first-attempt budget (``first_max_sims``) that, with its initialisation, gives
+    it the imagination Causal-PIK has before its first attempt:
+    :func:`causal_pik_first_rollouts` less SSUP's initial rollouts
+    (``num_prior_per_category * categories * mental_samples``).
+
+    Args:
+        causal_pik: Causal-PIK's config (default: its defaults).
+        sampling: SSUP's sampling section (default: its defaults).
+        mental_samples: SSUP's rollouts per estimate (default: its default).
+        categories: categories of the action space (a Virtual Tools level's tools).
+
+    Raises:
+        ValueError: SSUP's initialisation alone exceeds Causal-PIK's budget.
+    """
+    causal_pik = CausalPIKConfig() if causal_pik is None else causal_pik
+    sampling = SamplingConfig() if sampling is None else sampling
+    if mental_samples is None:
+        mental_samples = SSUPDeliberation.mental_samples  # the field's default
+    initial = sampling.num_prior_per_category * categories * mental_samples
+    budget = causal_pik_first_rollouts(causal_pik) - initial
+    if budget < mental_samples:
+        raise ValueError(f"SSUP's {initial} initial rollouts leave no first-attempt budget "
+                         f"within Causal-PIK's {causal_pik_first_rollouts(causal_pik)}")
+    return budget
 
 
 @dataclass(frozen=True)
@@ -130,46 +170,48 @@ class SSUPDeliberation:
     r"""How long SSUP imagines before each attempt.
 
     Attributes:
-        n_sims: noisy rollouts per candidate; its reward is their mean score.
-        action_threshold: act as soon as a candidate's estimate reaches this (the score is 1
+        mental_samples: noisy rollouts per candidate; its reward is their mean score.
+        act_threshold: act as soon as a candidate's estimate reaches this (the score is 1
             when solved, at most 0.9 otherwise): roughly "half the noisy rollouts solve and the
             others come close".
         max_sims_per_attempt: noisy rollouts allowed per attempt (initialisation excluded)
             before acting with the best candidate of this attempt.
         first_max_sims: ``max_sims_per_attempt`` for the first attempt only (``None``: the
-            same): the first attempt weighs most in AUCCESS; 273 gives SSUP the imagination
-            budget Causal-PIK has before its first attempt (36 initial rollouts + 273 = 309).
-        first_action_threshold: ``action_threshold`` for the first attempt only (``None``:
-            the same).
+            same): the first attempt weighs most in AUCCESS. The default gives SSUP the
+            imagination budget the default Causal-PIK has before its first attempt on a
+            Virtual Tools level, less SSUP's own initial rollouts
+            (:func:`matched_first_budget`).
+        first_act_threshold: ``act_threshold`` for the first attempt only (``None``: the
+            same).
         reward: what an estimate and a real outcome are worth: ``"score"`` (the project's
             :func:`puzzles.score.score`, the mean over the rollouts) or ``"published"``
             (SSUP's own, :func:`puzzles.score.ssup_reward`: one minus the mean closest
             distance to the goal over the no-action one).
     """
 
-    n_sims: int = 4
-    action_threshold: float = 0.6
+    mental_samples: int = 4
+    act_threshold: float = 0.6
     max_sims_per_attempt: int = 20
-    first_max_sims: int | None = 273
-    first_action_threshold: float | None = None
+    first_max_sims: int | None = field(default_factory=matched_first_budget)
+    first_act_threshold: float | None = None
     reward: str = "score"
 
     def __post_init__(self) -> None:
-        n = check_int("SSUPConfig.n_sims", self.n_sims)
+        n = check_int("SSUPConfig.mental_samples", self.mental_samples)
         check_int("SSUPConfig.max_sims_per_attempt", self.max_sims_per_attempt, low=n)
         check_int("SSUPConfig.first_max_sims", self.first_max_sims, low=n, allow_none=True)
-        check_real("SSUPConfig.action_threshold", self.action_threshold, 0, 1)
-        check_real("SSUPConfig.first_action_threshold", self.first_action_threshold, 0, 1,
+        check_real("SSUPConfig.act_threshold", self.act_threshold, 0, 1)
+        check_real("SSUPConfig.first_act_threshold", self.first_act_threshold, 0, 1,
                    allow_none=True)
         check_choice("SSUPConfig.reward", self.reward, REWARDS)
 
     def budget(self, first: bool) -> tuple[int, float]:
         r"""``(rollouts allowed, threshold)`` of an attempt (the first one's own if set)."""
-        budget, threshold = self.max_sims_per_attempt, self.action_threshold
+        budget, threshold = self.max_sims_per_attempt, self.act_threshold
         if first and self.first_max_sims is not None:
             budget = self.first_max_sims
-        if first and self.first_action_threshold is not None:
-            threshold = self.first_action_threshold
+        if first and self.first_act_threshold is not None:
+            threshold = self.first_act_threshold
         return budget, threshold
 
 
@@ -192,9 +234,9 @@ class PolicyConfig:
             matters.
         max_std: largest standard deviation (px).
         other_tools: after a failed attempt, imagine the same placement with each other
-            category (tool) as well, ``n_sims`` rollouts each, learn from those estimates, and
-            keep them as candidates for the next attempt: a failure with one tool says
-            something about the others at that spot.
+            category (tool) as well, ``mental_samples`` rollouts each, learn from those
+            estimates, and keep them as candidates for the next attempt: a failure with one
+            tool says something about the others at that spot.
 
     The spreads are pixels of the scene, converted to the action space's units by its
     :meth:`~puzzles.actions.ActionSpace.pixel_size` (Virtual Tools' values are pixels; PHYRE's
@@ -227,8 +269,8 @@ def _ssup_mental() -> MentalConfig:
 
 @dataclass(frozen=True)
 class SSUPConfig:
-    r"""Every parameter of :class:`SSUPAgent`, in sections; any field may also be set by its
-    own name (``SSUPConfig.of(n_sims=2, settle=None)``).
+    r"""Every parameter of :class:`SSUPAgent`, in sections; a field is set through its section
+    (``SSUPConfig.of(deliberation={"mental_samples": 2}, mental={"settle": None})``).
 
     The noise defaults are the reference code's (``noisifyWorld`` of k-r-allen/tool-games:
     position 5 px, collision direction 0.2 rad, collision elasticity 0.2, gravity, friction,
@@ -239,7 +281,7 @@ class SSUPConfig:
         deliberation: how long each decision imagines (:class:`SSUPDeliberation`).
         policy: the policy and its updates (:class:`PolicyConfig`).
         mental: mental simulation (:class:`~pik_kernel.agents.mental.MentalConfig`); SSUP
-            draws each estimate's ``n_sims`` distinct noisy scenes at random from a pool of
+            draws each estimate's ``mental_samples`` distinct noisy scenes at random from a pool of
             ``scene_pool`` (12: each scene built once, and candidates compared on common
             scenes).
     """
@@ -249,15 +291,14 @@ class SSUPConfig:
     policy: PolicyConfig = field(default_factory=PolicyConfig)
     mental: MentalConfig = field(default_factory=_ssup_mental)
 
-    RENAMED: ClassVar[dict[str, str]] = {"n_init_per_tool": "sampling.n_init_per_category"}
+    @classmethod
+    def of(cls, **sections: Any) -> SSUPConfig:
+        r"""The default config with sections changed, each given as a section or a mapping of
+        its fields (see :func:`~pik_kernel.configs.replace_sections`)."""
+        return replace_sections(cls(), sections)
 
     @classmethod
-    def of(cls, **fields: Any) -> SSUPConfig:
-        r"""The default config with fields set by their own names."""
-        return replace_flat(cls(), fields)
-
-    @classmethod
-    def published(cls, **fields: Any) -> SSUPConfig:
+    def published(cls, **sections: Any) -> SSUPConfig:
         r"""SSUP as Allen, Smith & Tenenbaum (2020) describe it, as far as the paper says.
 
         Each setting, and where it comes from ("main text": PNAS 117(47):29302, section
@@ -267,7 +308,7 @@ class SSUPConfig:
           gravity or property noise. Main text: "uncertainty about outcomes is driven only by
           noise in those collisions". The two sizes are *inferred*: the defaults of the
           authors' ``noisifyWorld`` (k-r-allen/tool-games).
-        - **n_sims = 4** rollouts per estimate. Main text: "nsims, set here at 4".
+        - **mental_samples = 4** rollouts per estimate. Main text: "nsims, set here at 4".
         - **5 proposals per attempt** (``max_sims_per_attempt = 20`` = 5 x 4), the first
           attempt included (``first_max_sims = None``). Main text: "more than T different
           action proposals without acting (set here at 5)".
@@ -280,12 +321,12 @@ class SSUPConfig:
           object and a y-coordinate either above or below that object"; the uniform
           distributions and the 25 px jitter are *inferred*. Chosen on seeds 0-9 against the
           band and extent shapes (``docs/results.md``).
-        - **n_init_per_category = 3**: *inferred* (reimplementations of the SI's algorithm).
+        - **num_prior_per_category = 3**: *inferred* (reimplementations of the SI's algorithm).
         - **epsilon 0.3, the natural-gradient REINFORCE step (learning rate 0.25), the
           running-mean baseline, real outcomes weighing 3**: *ours*; the main text says only
           "a simple policy gradient algorithm (Williams, 1992)" and that proposals come "from
           the prior ϵ% of the time", without a value.
-        - **action_threshold 0.9** on the published reward: *ours* (main text: "some
+        - **act_threshold 0.9** on the published reward: *ours* (main text: "some
           threshold"); 0.7-0.95 gave the same first attempts on seeds 0-9.
         - **settle** (still rollouts stopped): *ours*, for speed (1 outcome in 960 changes).
 
@@ -294,17 +335,19 @@ class SSUPConfig:
         exact prior spreads and learning rule.
 
         Args:
-            fields: fields to change from that configuration (by their own names).
+            sections: sections to change from that configuration (as for :meth:`of`).
         """
         noise = NoiseParams(position_static=0.0, position_moving=0.0, gravity=0.0,
                             density=0.0, friction=0.0, elasticity=0.0)
-        base = dict(noise=noise, n_sims=4, max_sims_per_attempt=20, first_max_sims=None,
-                    reward="published", scene_pool=10_000, n_init_per_category=3,
-                    action_threshold=0.9, prior_mode="above-below")
-        return replace_flat(cls(), {**base, **fields})
+        published = cls.of(
+            sampling={"num_prior_per_category": 3, "prior_mode": "above-below"},
+            deliberation={"mental_samples": 4, "max_sims_per_attempt": 20,
+                          "first_max_sims": None, "reward": "published", "act_threshold": 0.9},
+            mental={"noise": noise, "scene_pool": 10_000})
+        return replace_sections(published, sections)
 
     @classmethod
-    def reproduction(cls, **fields: Any) -> SSUPConfig:
+    def reproduction(cls, **sections: Any) -> SSUPConfig:
         r""":meth:`published` with four *inferred* choices that bring it closer to the
         published runs (``docs/results.md``, "SSUP as published"):
 
@@ -328,18 +371,19 @@ class SSUPConfig:
         it).
 
         Args:
-            fields: fields to change from that configuration (by their own names).
+            sections: sections to change from that configuration (as for :meth:`of`).
         """
         noise = replace(cls.published().mental.noise, collision_direction=0.1)
-        base = dict(prior_weights="area", prior_keep_choice=True, other_tools=True,
-                    noise=noise)
-        return cls.published(**{**base, **fields})
+        reproduction = cls.published(
+            sampling={"prior_weights": "area", "prior_keep_choice": True},
+            policy={"other_tools": True}, mental={"noise": noise})
+        return replace_sections(reproduction, sections)
 
     def __post_init__(self) -> None:
-        pool, n = self.mental.scene_pool, self.deliberation.n_sims
+        pool, n = self.mental.scene_pool, self.deliberation.mental_samples
         if pool is None or pool < n:
-            raise ValueError(f"SSUPConfig.scene_pool must be an integer >= n_sims ({n}), "
-                             f"got {pool!r}")
+            raise ValueError(f"SSUPConfig.scene_pool must be an integer >= mental_samples "
+                             f"({n}), got {pool!r}")
 
 
 class RunningStats:
@@ -520,15 +564,14 @@ class _Run:
 
     # ---- Simulate ---------------------------------------------------------------------------
     def estimate(self, action: Any) -> float:
-        """Mean score of ``n_sims`` noisy rollouts on distinct scenes of the pool."""
-        n = self.cfg.deliberation.n_sims
+        """Mean score of ``mental_samples`` noisy rollouts on distinct scenes of the pool."""
+        n = self.cfg.deliberation.mental_samples
         scenes = self.rng.choice(self.cfg.mental.scene_pool, size=n, replace=False)
         self.n_rollouts += n
         if self.cfg.deliberation.reward == "published":
             return ssup_reward(self.puzzle, [self.sim.run(action, seed=int(s), record=True)
                                              for s in scenes])
-        return mental_score(self.puzzle, self.sim, action, [int(s) for s in scenes],
-                            self.cfg.mental.counterfactual)
+        return mental_score(self.puzzle, self.sim, action, [int(s) for s in scenes])
 
     # ---- Update -----------------------------------------------------------------------------
     def learn(self, action: Any, reward: float, weight: float = 1.0,
@@ -596,13 +639,13 @@ class _Run:
 
     # ---- the episode --------------------------------------------------------------------------
     def initialise(self) -> list[_Candidate]:
-        """Simulate ``n_init_per_category`` prior samples per category; centre the policy on
+        """Simulate ``num_prior_per_category`` prior samples per category; centre the policy on
         each category's best and update it from all of them."""
         cfg, space = self.cfg, self.space
         cats = space.categories
         cands = [_Candidate(a, self.estimate(a), True) for cat in cats
                  for a in (self.from_prior(cat)
-                           for _ in range(cfg.sampling.n_init_per_category))]
+                           for _ in range(cfg.sampling.num_prior_per_category))]
         means = []
         for k in range(len(cats)):
             mine = [c for c in cands if space.split(c.action)[0] == k]
@@ -628,7 +671,7 @@ class _Run:
         """Imagine until an estimate reaches the threshold or the budget is spent (the first
         attempt's own budget and threshold when ``first``)."""
         budget, threshold = self.cfg.deliberation.budget(first)
-        n = self.cfg.deliberation.n_sims
+        n = self.cfg.deliberation.mental_samples
         pool = [c for c in pool if not self.near_failure(c.action)]
         best = max(pool, key=lambda c: c.reward, default=None)
         if best is not None and best.reward >= threshold:

@@ -28,7 +28,7 @@ from pik_kernel.bench.levels import (
     family_max_attempts,
     level_order,
     level_sources,
-    load_level,
+    load_puzzle,
     resolve_levels,
 )
 from pik_kernel.bench.manifest import ArchiveEntry, load_manifest
@@ -50,7 +50,7 @@ __all__ = [
     "AGENTS", "ArchiveEntry", "DEFAULT_MAX_ATTEMPTS", "EXECUTORS", "RAY_MISSING", "RECORD_FORMAT",
     "TABLE_REFERENCES", "AgentStats", "BenchmarkError", "LevelStats", "ResultsFileWarning",
     "RunTask", "Summary", "agent_factory", "agent_settings", "attempt_action", "build_agent",
-    "family_max_attempts", "level_order", "level_sources", "load_level", "load_manifest",
+    "family_max_attempts", "level_order", "level_sources", "load_puzzle", "load_manifest",
     "make_agent", "parse_config", "read_results", "record_key", "resolve_levels", "run_benchmark",
     "run_one", "summarise",
 ]

@@ -12,11 +12,11 @@ the puzzle in it (a Virtual Tools level by its file name) and is loaded from the
 
 Example::
 
-    from pik_kernel.bench.levels import level_sources, load_level
+    from pik_kernel.bench.levels import level_sources, load_puzzle
 
     sources = level_sources("Basic,my_levels/ramp.json")
     # {"Basic": "Basic", "Ramp": "/home/me/my_levels/ramp.json"}: Ramp is the file's puzzle
-    puzzle = load_level(sources["Ramp"])
+    puzzle = load_puzzle(sources["Ramp"])
     level_sources("my_levels")  # every level file in the folder
 """
 
@@ -29,6 +29,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from pik_kernel.bench.errors import BenchmarkError
+from puzzles.families import DEFAULT_FAMILY, UnknownPuzzleError, get_family
 from puzzles.suggest import did_you_mean
 
 if TYPE_CHECKING:
@@ -36,23 +37,20 @@ if TYPE_CHECKING:
     from puzzles.puzzle import Puzzle
     from puzzles.spec import PuzzleSpec
 
-DEFAULT_FAMILY = "vt"
 PUBLISHED = {"vt": "pik_kernel.published:reference_auccess"}
 """Where each family's published per-level AUCCESS comes from (``f(max_attempts=K)``)."""
 DEFAULT_MAX_ATTEMPTS = 10  # Virtual Tools' K, the default family's
 TEST_SPLIT = ("original", "all")  # level names meaning "the family's test split"
 
 
-def get_family(family: str | Family = DEFAULT_FAMILY) -> Family:
-    r"""The family registered as ``family``, or the object a ``"module:attribute"`` names.
+def _family(family: str | Family = DEFAULT_FAMILY) -> Family:
+    r""":func:`puzzles.families.get_family`, its errors as the benchmark's.
 
     Raises:
         BenchmarkError: unknown family, or one that cannot be imported.
     """
-    from puzzles.families import get_family as registered
-
     try:
-        return registered(family)
+        return get_family(family)
     except ValueError as err:
         raise BenchmarkError(str(err)) from None
 
@@ -63,7 +61,7 @@ def family_max_attempts(family: str | Family = DEFAULT_FAMILY) -> int:
     Raises:
         BenchmarkError: unknown family.
     """
-    return get_family(family).max_attempts
+    return _family(family).max_attempts
 
 
 def level_order(family: str | Family = DEFAULT_FAMILY) -> list[str]:
@@ -72,7 +70,7 @@ def level_order(family: str | Family = DEFAULT_FAMILY) -> list[str]:
     Raises:
         BenchmarkError: unknown family.
     """
-    return get_family(family).puzzle_names()
+    return _family(family).puzzle_names()
 
 
 def has_level(name: str, family: str | Family = DEFAULT_FAMILY) -> bool:
@@ -81,7 +79,7 @@ def has_level(name: str, family: str | Family = DEFAULT_FAMILY) -> bool:
     Raises:
         BenchmarkError: unknown family.
     """
-    return get_family(family).has_puzzle(name)
+    return _family(family).has_puzzle(name)
 
 
 def is_level_file(level: str, family: str | Family = DEFAULT_FAMILY) -> bool:
@@ -140,13 +138,13 @@ def level_sources(levels: str | Sequence[str] | None,
     Returns:
         ``{level name: source}`` in the order given, duplicates dropped; the source is the name
         itself for a puzzle of the family, the absolute path for a file (the level's name is
-        then the puzzle's name in the file). :func:`load_level` takes the source.
+        then the puzzle's name in the file). :func:`load_puzzle` takes the source.
 
     Raises:
         BenchmarkError: an unknown family or level name, an unreadable or invalid file, two
             different levels of the same name, or no levels.
     """
-    fam = get_family(family)
+    fam = _family(family)
     if levels is None:
         return {lvl: lvl for lvl in fam.puzzle_names()}
     if isinstance(levels, str):
@@ -203,7 +201,7 @@ def _level_names(family: str | Family = DEFAULT_FAMILY) -> list[str]:
     Raises:
         BenchmarkError: unknown family.
     """
-    fam = get_family(family)
+    fam = _family(family)
     splits = list(fam.splits)
     names = fam.puzzle_names("all") if "all" in fam.splits else \
         [n for split in splits for n in fam.puzzle_names(split)]
@@ -231,15 +229,13 @@ def resolve_levels(levels: str | Sequence[str] | None,
     return list(level_sources(levels, family))
 
 
-def load_level(source: str, family: str | Family = DEFAULT_FAMILY) -> Puzzle:
+def load_puzzle(source: str, family: str | Family = DEFAULT_FAMILY) -> Puzzle:
     r"""The puzzle of a level, from a puzzle name of the family or a puzzle file path.
 
     Raises:
         BenchmarkError: unknown family or level, or an unreadable or invalid file.
     """
-    from puzzles.families import UnknownPuzzleError
-
-    fam = get_family(family)
+    fam = _family(family)
     if is_level_file(source, fam):
         return fam.puzzle_from_spec(_read_level_file(source))
     try:
@@ -252,7 +248,7 @@ def published_auccess(family: str | Family = DEFAULT_FAMILY,
                       max_attempts: int | None = None) -> dict[str, dict[str, float]]:
     r"""Published per-level AUCCESS of a family by source (``{"humans": {...}, ...}``), at
     ``max_attempts`` (at most the family's own cap); empty for a family with none."""
-    fam = get_family(family)
+    fam = _family(family)
     k = fam.max_attempts if max_attempts is None else max_attempts
     entry = PUBLISHED.get(fam.name)
     if entry is None or k > fam.max_attempts:

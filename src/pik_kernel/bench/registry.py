@@ -11,14 +11,13 @@ import dataclasses
 import importlib
 import inspect
 import json
-import warnings
 from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Any
 
 from pik_kernel.bench.errors import BenchmarkError
-from pik_kernel.configs import field_path
-from puzzles.suggest import close_names, did_you_mean, suggestion
+from pik_kernel.configs import UnknownFieldError, replace_sections
+from puzzles.suggest import did_you_mean
 
 AGENTS: dict[str, str | Callable[..., Any]] = {
     "random": "pik_kernel.agents.random_agent:RandomAgent",
@@ -93,72 +92,18 @@ def parse_config(config: str | Mapping[str, Any] | None) -> dict[str, Any]:
     return value
 
 
-def _nest_flat(base: Any, value: dict, where: str) -> dict:
-    r"""Move fields given by their own names (the flat configs written before configs had
-    sections) into their sections, with a DeprecationWarning."""
-    names = {f.name for f in dataclasses.fields(base)}
-    flat = {k: v for k, v in value.items() if k not in names}
-    if not flat:
-        return value
-    out = {k: v for k, v in value.items() if k in names}
-    moved = []
-    for key, v in flat.items():
-        path = field_path(type(base), key)
-        if path is None:
-            out[key] = v  # reported as unknown by the caller
-            continue
-        section, name = path
-        out.setdefault(section, {})
-        if not isinstance(out[section], dict):
-            raise BenchmarkError(f"{where}: {key!r} and {section!r} both given")
-        out[section][name] = v
-        moved.append(f"{key} -> {section}.{name}")
-    if moved:
-        warnings.warn(f"{where}: flat config fields are deprecated; use sections "
-                      f"({', '.join(moved)})", DeprecationWarning, stacklevel=4)
-    return out
-
-
-def _field_hint(base: Any, name: str) -> str:
-    r"""Did-you-mean for an unknown field of the config ``base``: its own fields, and the
-    fields of its sections by their dotted names (``num_topp``: ``deliberation.num_top``)."""
-    fields = [f.name for f in dataclasses.fields(base)]
-    dotted = {f: f for f in fields}
-    for section in fields:
-        value = getattr(base, section)
-        if dataclasses.is_dataclass(value) and not isinstance(value, type):
-            for f in dataclasses.fields(value):
-                dotted.setdefault(f.name, f"{section}.{f.name}")
-    return suggestion([dotted[f] for f in close_names(name, dotted)])
-
-
-def _merge(base: Any, value: Any, where: str) -> Any:
-    if dataclasses.is_dataclass(base) and not isinstance(base, type) and isinstance(value, dict):
-        value = _nest_flat(base, value, where)
-        names = {f.name for f in dataclasses.fields(base)}
-        unknown = sorted(set(value) - names)
-        if unknown:
-            given = ", ".join(f"{u}{_field_hint(base, u)}" for u in unknown)
-            raise BenchmarkError(f"unknown config field(s) {given} of {where} "
-                                 f"({type(base).__name__}); fields are: {', '.join(sorted(names))}")
-        return dataclasses.replace(base, **{k: _merge(getattr(base, k), v, f"{where}.{k}")
-                                            for k, v in value.items()})
-    if isinstance(base, tuple) and isinstance(value, list):
-        return tuple(value)
-    return value
-
-
 def build_agent(factory: Callable[..., Any], overrides: Mapping[str, Any] | None = None) -> Any:
     r"""Build an agent from its factory and JSON-style config overrides.
 
     Overrides that name keyword parameters of the factory are passed as such. Otherwise, if the
     factory takes a dataclass ``config`` (as the project's agents do), the overrides are applied
-    to the default agent's config (nested dataclasses take nested objects; ``{"config": {...}}``
-    also works) and the agent is built with ``config=``.
+    to the default agent's config section by section
+    (:func:`~pik_kernel.configs.replace_sections`; ``{"config": {...}}`` also works) and the
+    agent is built with ``config=``.
 
     Args:
         factory: a class or callable returning an agent.
-        overrides: e.g. ``{"num_candidates": 200, "noise": {"ball_noise": 0.1}}``.
+        overrides: e.g. ``{"candidates": {"num_candidates": 200}}``.
 
     Returns:
         The agent.
@@ -181,7 +126,11 @@ def build_agent(factory: Callable[..., Any], overrides: Mapping[str, Any] | None
                 overrides = overrides["config"]
             base = getattr(factory(), "config", None)
             if dataclasses.is_dataclass(base):
-                return factory(config=_merge(base, overrides, where))
+                try:
+                    config = replace_sections(base, overrides, where)
+                except UnknownFieldError as err:
+                    raise BenchmarkError(str(err)) from None
+                return factory(config=config)
         if not takes_kwargs and not set(overrides) <= set(params):
             unknown = sorted(set(overrides) - set(params))
             given = ", ".join(f"{u}{did_you_mean(u, params)}" for u in unknown)

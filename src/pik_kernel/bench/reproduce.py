@@ -1,25 +1,28 @@
 r"""Replaying archived runs: does today's code make the same attempts?
 
-A results record names its agent (``agent_key``), config overrides, level, seed and attempt
-budget, so it can be run again. :func:`replay` does that and compares the attempts: the action,
-whether it solved and its score must be identical (decision times are not compared). A refactor
-shows it changed no behaviour by replaying the archives in ``docs/results/``.
+A results record names its agent (``agent_key``), the agent's whole config (``settings``),
+level, seed and attempt budget, so it can be run again. :func:`replay` does that and compares
+the attempts: the action, whether it solved and its score must be identical (decision times are
+not compared). A record of an earlier format is first read as today's
+(:func:`~pik_kernel.bench.migrate.migrate_record`). A refactor shows it changed no behaviour by
+replaying the archives in ``docs/results/``.
 """
 
 from __future__ import annotations
 
-import dataclasses
 import json
-import warnings
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
-from pik_kernel.bench.levels import DEFAULT_FAMILY, load_level
+from pik_kernel.bench.levels import load_puzzle
+from pik_kernel.bench.migrate import migrate_record
 from pik_kernel.bench.registry import make_agent
 from pik_kernel.bench.store import attempt_action
+from puzzles.families import DEFAULT_FAMILY
+from puzzles.puzzle import Puzzle
 
-__all__ = ["Replay", "attempt_key", "replay", "replay_all"]
+__all__ = ["Replay", "attempt_key", "rebuild", "replay", "replay_all"]
 
 
 def attempt_key(attempt: Mapping[str, Any]) -> tuple:
@@ -44,33 +47,44 @@ class Replay:
         return not self.differences
 
 
-def _pin_simulator_effects(agent: Any, record: Mapping[str, Any]) -> None:
-    r"""Records of format ``pik-bench/1`` were made when Causal-PIK's default effect model was
-    the simulator: an agent replaying one gets that model back (its config names none)."""
-    config = getattr(agent, "config", None)
-    if record.get("format", "pik-bench/1") != "pik-bench/1" or not hasattr(config, "effects"):
-        return
-    agent.config = dataclasses.replace(
-        config, effects=dataclasses.replace(config.effects, model="simulator"))
+def rebuild(record: Mapping[str, Any]) -> tuple[Any, Puzzle]:
+    r"""The agent and the puzzle of a results record, as its run had them.
+
+    The agent is built from the record's ``settings`` (its whole config) read as today's
+    (:func:`~pik_kernel.bench.migrate.migrate_record`), or, for an agent without a config
+    (``settings`` null), from its ``config`` overrides.
+
+    Args:
+        record: a results record of any format (with ``agent_key``, ``settings`` and
+            ``puzzle``; ``puzzle_file`` and ``family`` if it has them).
+
+    Raises:
+        BenchmarkError: the record's agent is unknown or refuses its settings (a removed
+            option that the run used), or its puzzle is unknown.
+    """
+    record = migrate_record(record)
+    settings = record.get("settings")
+    agent = make_agent(record["agent_key"],
+                       settings if settings is not None else record.get("config") or None)
+    puzzle = load_puzzle(record.get("puzzle_file") or record["puzzle"],
+                         record.get("family", DEFAULT_FAMILY))
+    return agent, puzzle
 
 
 def replay(record: Mapping[str, Any]) -> Replay:
-    r"""Run an archived record's agent, level and seed again and compare the attempts.
+    r"""Run an archived record's agent (:func:`rebuild`), level and seed again and compare the
+    attempts.
 
     Args:
-        record: a results record (with ``agent_key``, ``config``, ``puzzle``, ``seed``,
-            ``max_attempts`` and ``attempts``; ``puzzle_file`` and ``family`` if it has them).
+        record: a results record of any format (with ``agent_key``, ``settings``, ``puzzle``,
+            ``seed``, ``max_attempts`` and ``attempts``; ``puzzle_file`` and ``family`` if it
+            has them).
 
     Returns:
         The :class:`Replay`; its ``differences`` name the first attempt that differs and a
         different number of attempts.
     """
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", DeprecationWarning)  # archives hold flat configs
-        agent = make_agent(record["agent_key"], record.get("config") or None)
-    _pin_simulator_effects(agent, record)
-    puzzle = load_level(record.get("puzzle_file") or record["puzzle"],
-                        record.get("family", DEFAULT_FAMILY))
+    agent, puzzle = rebuild(record)
     episode = agent.solve(puzzle, record["max_attempts"], record["seed"])
     new = [attempt_key(a) for a in episode.to_dict()["attempts"]]
     old = [attempt_key(a) for a in record["attempts"]]

@@ -27,20 +27,11 @@ from typing import Any
 
 from pik_kernel.bench.errors import BenchmarkError, BenchmarkInterrupted
 from pik_kernel.bench.executors import check_executor, executor_results, import_ray
-from pik_kernel.bench.levels import (
-    DEFAULT_FAMILY,
-    family_max_attempts,
-    level_sources,
-    load_level,
-)
+from pik_kernel.bench.levels import family_max_attempts, level_sources, load_puzzle
+from pik_kernel.bench.migrate import RECORD_FORMAT
 from pik_kernel.bench.registry import agent_factory, agent_settings, build_agent, parse_config
-from pik_kernel.bench.store import (
-    RECORD_FORMAT,
-    Appender,
-    json_default,
-    read_results,
-    record_key,
-)
+from pik_kernel.bench.store import Appender, json_default, read_results, record_key
+from puzzles.families import DEFAULT_FAMILY
 from puzzles.paths import OutputPathError, check_output_file
 
 
@@ -57,7 +48,7 @@ class RunTask:
         seed: the run's seed.
         max_attempts: attempts allowed.
         source: where the worker loads the level from (:func:`~pik_kernel.bench.levels.
-            load_level`): a puzzle file's path, or ``None`` for the family's puzzle ``puzzle``.
+            load_puzzle`): a puzzle file's path, or ``None`` for the family's puzzle ``puzzle``.
         family: the benchmark family (a registry name or ``"module:attribute"``).
     """
 
@@ -103,7 +94,7 @@ def run_one(task: RunTask) -> dict:
         The record, or ``{"error": traceback, "label", "puzzle", "seed"}``.
     """
     try:
-        puzzle = load_level(task.source or task.puzzle, task.family)
+        puzzle = load_puzzle(task.source or task.puzzle, task.family)
         agent = build_agent(task.factory, task.config)
         _freeze_long_lived_objects()
         t0 = time.perf_counter()

@@ -5,7 +5,8 @@ A record is one run's :meth:`Episode.to_dict` plus the runner's fields (``label`
 ``platform``, ``format``).
 :class:`Appender` writes each record as one line, flushed and fsynced, holding the file's lock;
 :func:`read_results` skips unreadable lines (a truncated last line after a crash) with a
-:class:`ResultsFileWarning`, and reads ``.gz`` files (the archives in ``docs/results/``);
+:class:`ResultsFileWarning`, reads ``.gz`` files (the archives in ``docs/results/``), and
+gives records of earlier formats in today's (:func:`~pik_kernel.bench.migrate.migrate_record`);
 ``read_results(path, as_frame=True)`` (or :func:`results_frame` of records) gives a pandas
 ``DataFrame``, one row per run (pandas is the ``frame`` extra: ``pip install
 'pik-kernel[frame]'``).
@@ -28,12 +29,13 @@ import numpy as np
 
 from pik_kernel.auccess import run_scores
 from pik_kernel.bench.errors import BenchmarkError, ResultsFileWarning
-from pik_kernel.bench.levels import DEFAULT_FAMILY, DEFAULT_MAX_ATTEMPTS
+from pik_kernel.bench.levels import DEFAULT_MAX_ATTEMPTS
+from pik_kernel.bench.migrate import migrate_record
+from puzzles.families import DEFAULT_FAMILY
 
 if TYPE_CHECKING:
     import pandas as pd
 
-RECORD_FORMAT = "pik-bench/2"
 LEGACY_ACTION_FIELDS = ("tool", "x", "y")
 
 
@@ -89,7 +91,7 @@ def _parse_lines(data: bytes, source: str) -> list[dict]:
                     "again)" if last else f"unreadable line ({err})")
             warnings.warn(f"{source}:{i}: {what}; ignored", ResultsFileWarning, stacklevel=3)
             continue
-        records.append(rec)
+        records.append(migrate_record(rec))
     return records
 
 
@@ -99,7 +101,9 @@ def read_results(paths: str | Path | Iterable[str | Path],
 
     Unreadable lines (a truncated last line after a crash, say) are skipped with a
     :class:`ResultsFileWarning`. Files ending in ``.gz`` are read gzip-compressed (the archived
-    results in ``docs/results/``).
+    results in ``docs/results/``). A record of an earlier format is given in today's
+    (:func:`~pik_kernel.bench.migrate.migrate_record`: its ``config`` and ``settings`` in
+    today's sections and names), so that it replays from its ``settings``.
 
     Args:
         paths: a file or several.
