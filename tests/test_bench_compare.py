@@ -116,9 +116,9 @@ def test_ladder_rows_settings_and_missing_files(tmp_path):
     rows = (LadderRow("x", "vt-x", None), LadderRow("y", "vt-y", "x"))
     text = ladder_markdown([tmp_path], LEVELS, runs=2, boot=100, rows=rows)
     assert "| x | `vt-x` | 2 |" in text and "| y | `vt-y` | not run (0 runs in all) |" in text
-    # flat (older) settings are read into today's sections
-    assert flatten({"candidate_snap": 60.0, "num_top": 3, "mental": {"settle": None}}) == {
-        "candidates.snap": 60.0, "deliberation.num_top": 3, "mental.settle": None}
+    assert flatten({"candidates": {"snap": 60.0, "prior": {"sigma": 5.0}},
+                    "mental": {"settle": None}}) == {
+        "candidates.snap": 60.0, "candidates.prior.sigma": 5.0, "mental.settle": None}
     assert describe({"a.b": 1}, {"a.b": 2, "mental.settle.speed": 2.0}) == (
         "a.b: 1 -> 2; mental.settle.speed (a field the earlier row lacks): 2.0")
     assert describe({"a": 1}, {"a": 1}) == "(no setting differs)"

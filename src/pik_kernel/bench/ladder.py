@@ -13,13 +13,12 @@ each step changed.
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, fields, is_dataclass
+from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, get_type_hints
+from typing import Any
 
 import numpy as np
 
-from pik_kernel.agents.bo_config import CausalPIKConfig
 from pik_kernel.bench.compare import RunScores, auccess_estimate, complete_runs, per_level
 from pik_kernel.bench.compare import run_scores_by_level as _scores
 from pik_kernel.bench.store import read_results
@@ -68,14 +67,6 @@ LADDER = (
 )
 """The rows, in the order printed."""
 
-# Records written before the config had sections store flat settings; a flat key is placed in
-# today's section by its field name, and these keys by the names they had then.
-_FLAT_RECORD_KEYS = {"noise": "mental.noise", "candidate_snap": "candidates.snap",
-                     "effect_noise": "effects.noise", "effect_params": "effects.params",
-                     "effect_model": "effects.model"}
-_SECTION_OF = {f.name: f"{name}.{f.name}"
-               for name, section in get_type_hints(CausalPIKConfig).items()
-               if is_dataclass(section) for f in fields(section)}
 # The ladder's own knobs that some earlier rows' settings lack (they did not exist yet): shown
 # when a row has them and the row it is compared with does not. An absent ``settle`` means
 # every rollout ran to the time limit; absent candidate fields meant no prior candidates and
@@ -96,12 +87,12 @@ def find(stem: str, folders: Sequence[Path]) -> Path | None:
 
 
 def flatten(tree: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:
-    r"""Settings as ``{"mental.noise.position_static": 2.5, ...}``, whichever layout the run
-    wrote: the older flat one (``candidate_snap``, ``noise``) is placed in today's sections
-    (``candidates.snap``, ``mental.noise``)."""
+    r"""Settings by their dotted paths, ``{"mental.noise.position_static": 2.5, ...}`` (records
+    are read in today's sections: :func:`~pik_kernel.bench.store.read_results` migrates older
+    ones)."""
     out: dict[str, Any] = {}
     for k, v in tree.items():
-        name = prefix + k if prefix else _FLAT_RECORD_KEYS.get(k, _SECTION_OF.get(k, k))
+        name = prefix + k
         if isinstance(v, Mapping):
             out.update(flatten(v, name + "."))
         else:
