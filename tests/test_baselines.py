@@ -11,13 +11,8 @@ import pytest
 
 from pik_kernel.agents.base import Agent, Episode
 from pik_kernel.agents.random_agent import RandomAgent
-from pik_kernel.agents.ssup import (
-    GaussianMixturePolicy,
-    RunningStats,
-    SSUPAgent,
-    SSUPConfig,
-    _Run,
-)
+from pik_kernel.agents.ssup import GaussianMixturePolicy, RunningStats, SSUPAgent, SSUPConfig
+from pik_kernel.agents.ssup.agent import _Run
 from pik_kernel.auccess import auccess
 from puzzles import Action
 from puzzles.families.vt.library import load_puzzle

@@ -5,7 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from pik_kernel.agents.ssup import SSUPAgent, SSUPConfig, _Run
+from pik_kernel.agents.ssup import SSUPAgent, SSUPConfig
+from pik_kernel.agents.ssup.agent import _Run
 from puzzles.actions import UniformPrior
 from puzzles.families import get_family
 from puzzles.families.phyre import BallAction
