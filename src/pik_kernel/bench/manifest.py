@@ -4,9 +4,9 @@ r"""The archive manifest: what each archived results file in ``docs/results/`` i
 (registry key), the config overrides its runs were made with, the runs per level and the
 seeds, the commit that last wrote the file, the ``pik-bench vt`` command that makes it again
 under the defaults of that commit (it may pin fields the archived ``config`` lacks: options
-that did not exist, or had other defaults, when it ran; its flat ``--config`` fields are still
-accepted and moved into their sections; ``scripts/make_results.sh`` writes them nested), and a
-one-sentence note.
+that did not exist, or had other defaults, when it ran; its ``--config`` is in today's
+sections and names, as the records' configs are since their migration,
+:func:`~pik_kernel.bench.migrate.migrate_record`), and a one-sentence note.
 
 Example::
 
