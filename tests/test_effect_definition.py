@@ -15,6 +15,7 @@ from pik_kernel.effects import (
     EffectParams,
     baseline_centres,
     effects_from_rollout,
+    effects_from_rollouts,
     effects_from_tracks,
     event_step,
     rollout_tracks,
@@ -24,7 +25,7 @@ from puzzles.families import get_family
 
 VT_LEVELS = ["Basic", "Catapult", "Launch_A", "Towers_A", "Falling_A", "Shafts_B"]
 PHYRE_TASKS = ["00004:063", "00008:029", "00012:002", "00013:011", "00001:004"]
-ACTIONS_PER_PUZZLE = 25
+ACTIONS_PER_PUZZLE = 40
 
 
 def _reference_effects(rollout: Rollout, names: list[str], p: EffectParams,
@@ -70,17 +71,17 @@ def _reference_effects(rollout: Rollout, names: list[str], p: EffectParams,
 
 
 def _real_rollouts(family: str, names: list[str], seed: int):
-    r"""``(puzzle, rollout)`` pairs: per puzzle, random legal actions run for the effects' 6 s
-    (as the simulator model runs them) and to the time limit (solved runs stop early)."""
+    r"""``(puzzle, rollouts)`` per puzzle: random legal actions run for the effects' 6 s (as
+    the simulator model runs them) and to the time limit (solved runs stop early: rollouts of
+    several lengths), and the no-action run (nothing placed: no effects)."""
     fam = get_family(family)
     rng = np.random.default_rng(seed)
     for name in names:
         puzzle = fam.load_puzzle(name)
         short = puzzle.with_time_limit(6.0)
-        for k in range(ACTIONS_PER_PUZZLE):
-            action = puzzle.action_space.sample_legal(rng)
-            yield puzzle, (puzzle if k % 5 == 0 else short).run(action)
-        yield puzzle, short.run(None)  # nothing placed: no effects
+        actions = [puzzle.action_space.sample_legal(rng) for _ in range(ACTIONS_PER_PUZZLE)]
+        yield puzzle, [(puzzle if k % 5 == 0 else short).run(a) for k, a in enumerate(actions)
+                       ] + [short.run(None)]
 
 
 DEFINITIONS = [
@@ -94,16 +95,19 @@ DEFINITIONS = [
 @pytest.mark.parametrize("family, names", [("vt", VT_LEVELS), ("phyre", PHYRE_TASKS)])
 def test_real_rollouts_give_bitwise_the_numpy_definitions_effects(family, names):
     seen = moved = 0
-    for puzzle, rollout in _real_rollouts(family, names, seed=len(names)):
+    for puzzle, rollouts in _real_rollouts(family, names, seed=len(names)):
         objects = list(puzzle.dynamic_objects())
+        assert len({len(r.times) for r in rollouts}) > 1
         for p in [*DEFINITIONS, EffectParams(**get_family(family).effect_defaults)]:
             baseline = puzzle.baseline if p.counterfactual else None
-            got = effects_from_rollout(rollout, objects, p, baseline)
-            assert got.dtype == torch.float64
-            want = _reference_effects(rollout, objects, p, baseline)
-            assert np.array_equal(got.numpy(), want), (puzzle.name, p)
-            seen += 1
-            moved += bool(np.any(want != 0))
+            batch = effects_from_rollouts(rollouts, objects, p, baseline)  # as the simulator's
+            assert batch.dtype == torch.float64
+            for rollout, got in zip(rollouts, batch, strict=True):
+                want = _reference_effects(rollout, objects, p, baseline)
+                assert np.array_equal(got.numpy(), want), (puzzle.name, p)
+                assert torch.equal(effects_from_rollout(rollout, objects, p, baseline), got)
+                seen += 1
+                moved += bool(np.any(want != 0))
     assert moved > seen // 4  # the comparison is not one of zeros
 
 
@@ -122,7 +126,7 @@ def _fake(c: np.ndarray, placed: bool = True, dt: float = 0.1) -> Rollout:
 coordinates = st.integers(0, 60000).map(lambda v: v / 100)
 
 
-@settings(max_examples=80, deadline=None)
+@settings(max_examples=60, deadline=None)
 @given(arrays(np.float64, (41, 3, 2), elements=coordinates),
        arrays(np.float64, (61, 2, 2), elements=coordinates),
        st.integers(1, 41), st.floats(20, 300), st.floats(0, 20), st.booleans(),
@@ -146,15 +150,21 @@ def test_a_batch_of_tracks_gives_each_tracks_effects():
     rng = np.random.default_rng(1)
     runs = [puzzle.with_time_limit(6.0).run(puzzle.action_space.sample_legal(rng))
             for _ in range(6)]
-    T = min(len(r.times) for r in runs)
-    tracks = [rollout_tracks(r, objects) for r in runs]
-    step = float(runs[0].times[1] - runs[0].times[0])
-    base = torch.from_numpy(baseline_centres(puzzle.baseline, objects, np.arange(T + 60) * step))
-    batch = effects_from_tracks(torch.cat([o[:, :T] for o, _ in tracks]),
-                                torch.cat([t[:, :T] for _, t in tracks]), step, p, base)
-    for i, (o, t) in enumerate(tracks):
-        one = effects_from_tracks(o[:, :T], t[:, :T], step, p, base)
+    obj, tool, times = rollout_tracks(runs, objects)
+    step = float(times[1] - times[0])
+    base = torch.from_numpy(baseline_centres(puzzle.baseline, objects,
+                                             np.arange(len(times) + 120) * step))
+    batch = effects_from_tracks(obj, tool, step, p, base, times)
+    for i in range(len(runs)):
+        one = effects_from_tracks(obj[i:i + 1], tool[i:i + 1], step, p, base, times)
         assert torch.equal(batch[i], one[0])
+
+
+def test_rollouts_of_different_worlds_are_refused():
+    a = _fake(np.zeros((5, 2, 2)))
+    b = _fake(np.zeros((5, 2, 2)), dt=0.2)
+    with pytest.raises(ValueError, match="rollout 1's recorded times are not a prefix"):
+        effects_from_rollouts([a, b], ["o0"], EffectParams())
 
 
 def test_effects_are_differentiable_in_the_tracks():

@@ -9,7 +9,7 @@ One idea per module:
   per action row; :meth:`~CachedEffects.override` records an executed action's real effects);
 * :mod:`~pik_kernel.effects.definition`: the Causal-PIK effect definition, once
   (:class:`EffectParams`, :func:`effects_from_tracks` on ``B`` tracks in torch,
-  :func:`effects_from_rollout` on a rollout, :func:`event_step`, :func:`family_params`);
+  :func:`effects_from_rollouts` on rollouts, :func:`event_step`, :func:`family_params`);
 * :mod:`~pik_kernel.effects.simulator`: :class:`SimulatorEffects`, the oracle model that
   simulates every action;
 * :mod:`~pik_kernel.effects.network`: :class:`NetworkEffects`, the default model: effects
@@ -37,8 +37,8 @@ _EXPORTS = {
                      "check_effects_shape", "freeze_module"), "protocol"),
     **dict.fromkeys(("EFFECT_MODELS", "make_effect_model"), "registry"),
     **dict.fromkeys(("EffectParams", "baseline_centres", "effects_from_rollout",
-                     "effects_from_tracks", "event_step", "event_steps", "family_params",
-                     "placed_index", "rollout_tracks"), "definition"),
+                     "effects_from_rollouts", "effects_from_tracks", "event_step", "event_steps",
+                     "family_params", "placed_index", "rollout_tracks"), "definition"),
     **dict.fromkeys(("NetworkEffects",), "network"),
     **dict.fromkeys(("SimulatorEffects",), "simulator"),
 }

@@ -31,9 +31,10 @@ without the action goes on moving), so an object that moves the same whether or 
 is taken has no effect, and actions that change nothing cluster at zero.
 
 :func:`effects_from_tracks` is the definition, batched over ``B`` tracks in torch (float64; the
-effects are differentiable in the tracks). :func:`effects_from_rollout` reads a rollout's tracks
+effects are differentiable in the tracks). :func:`effects_from_rollouts` reads rollouts' tracks
 (:func:`rollout_tracks`) and the no-action rollout's (:func:`baseline_centres`) and applies it
-with ``B = 1``. The placed body is found in a rollout by the name its physics gives it
+to them as one batch, :func:`effects_from_rollout` to one rollout (``B = 1``). The placed body
+is found in a rollout by the name its physics gives it
 (:attr:`~puzzles.rollout.Rollout.placed`), in :func:`placed_index` only.
 """
 
@@ -50,8 +51,9 @@ from torch import Tensor
 from pik_kernel.action_space import TensorActionSpace
 from puzzles import Puzzle, Rollout
 
-__all__ = ["EffectParams", "baseline_centres", "effects_from_rollout", "effects_from_tracks",
-           "event_step", "event_steps", "family_params", "placed_index", "rollout_tracks"]
+__all__ = ["EffectParams", "baseline_centres", "effects_from_rollout", "effects_from_rollouts",
+           "effects_from_tracks", "event_step", "event_steps", "family_params", "placed_index",
+           "rollout_tracks"]
 
 
 @dataclass(frozen=True)
@@ -158,9 +160,8 @@ def _norms(v: Tensor) -> Tensor:
     correctly rounded square root. Torch's own float64 ``sqrt`` (MKL's on CPU) and ``norm`` can
     differ from it in the last bit, which would move a tie; numpy's is taken instead.
     """
-    v = v.detach()
-    squares = v[..., 0] * v[..., 0] + v[..., 1] * v[..., 1]
-    return torch.from_numpy(np.sqrt(squares.cpu().numpy())).to(v.device)
+    x = v.detach().cpu().numpy()
+    return torch.from_numpy(np.sqrt(x[..., 0] * x[..., 0] + x[..., 1] * x[..., 1])).to(v.device)
 
 
 def event_steps(objects: Tensor, tool: Tensor, params: EffectParams,
@@ -181,14 +182,16 @@ def event_steps(objects: Tensor, tool: Tensor, params: EffectParams,
     T = objects.shape[1]
     if times is None:
         times = torch.arange(T, dtype=torch.float64) * step
-    last = T if params.horizon is None else int(torch.searchsorted(
-        times, torch.tensor([params.horizon + 1e-9], dtype=times.dtype), right=True))
+    # The steps at or before the horizon (``times`` is sorted).
+    last = T if params.horizon is None else int((times <= params.horizon + 1e-9).sum())
     searched = max(last, 1)
     dist = _norms(objects[:, :searched] - tool[:, :searched, None])  # B x T' x D
-    closest, at = dist.min(dim=1)  # the first minimum: the earliest closest approach
-    close = closest < params.threshold
-    t0 = torch.where(close, at, torch.full_like(at, T)).amin(dim=1)
-    return torch.where(close.any(dim=1), t0, torch.zeros_like(t0))
+    # argmin, not min(dim): the same first minimum (the earliest closest approach), without the
+    # thread pool that a small min(dim) reduction starts.
+    at = dist.argmin(dim=1)  # B x D
+    close = dist.gather(1, at[:, None]).squeeze(1) < params.threshold
+    t0 = torch.where(close, at, T).amin(dim=1)
+    return torch.where(close.any(dim=1), t0, 0)
 
 
 def effects_from_tracks(objects: Tensor, tool: Tensor, step: float, params: EffectParams,
@@ -249,33 +252,50 @@ def _centres(rollout: Rollout, use_box_centres: bool) -> np.ndarray:
     return rollout.positions
 
 
-def _step_seconds(rollout: Rollout) -> float:
-    r"""Seconds between a rollout's recorded steps (0.1 s for a rollout of one step, whose
-    window then spans 20 of the no-action rollout's 0.1 s steps)."""
-    t = rollout.times
-    return float(t[1] - t[0]) if len(t) > 1 else 0.1
+def _step_seconds(times: np.ndarray) -> float:
+    r"""Seconds between recorded steps (0.1 s for a rollout of one step, whose window then
+    spans 20 of the no-action rollout's 0.1 s steps)."""
+    return float(times[1] - times[0]) if len(times) > 1 else 0.1
 
 
-def rollout_tracks(rollout: Rollout, object_names: Sequence[str], use_box_centres: bool = True
-                   ) -> tuple[Tensor, Tensor] | None:
-    r"""A rollout's tracks, as :func:`effects_from_tracks` takes them.
+def _has_effects(rollout: Rollout) -> bool:
+    r"""Whether a rollout can have effects: legal, with a placed body, recorded."""
+    return rollout.legal and placed_index(rollout) is not None and len(rollout.times) > 0
+
+
+def rollout_tracks(rollouts: Sequence[Rollout], object_names: Sequence[str],
+                   use_box_centres: bool = True) -> tuple[Tensor, Tensor, Tensor]:
+    r"""The tracks of ``m`` rollouts of one world, as :func:`effects_from_tracks` takes them.
+
+    A rollout shorter than the longest (a solved run stops early) is held at its last state,
+    which leaves its effects unchanged: its window end was clamped to that state anyway, and a
+    closest approach is the first of equal distances.
 
     Args:
-        rollout: A recorded rollout.
+        rollouts: ``m >= 1`` recorded rollouts with a placed body, on one clock (their
+            recorded times prefixes of the longest's, as every run of one puzzle).
         object_names: The ``D`` dynamic objects, in the order of the output.
         use_box_centres: Box centres (True) or body positions.
 
     Returns:
-        ``(objects, tool)``: ``1 x T x D x 2`` and ``1 x T x 2`` centres (float64), or
-        ``None`` for a rollout without effects (illegal, nothing placed, nothing recorded, or
-        ``D = 0``).
+        ``(objects, tool, times)``: ``m x T x D x 2`` and ``m x T x 2`` centres (float64) and
+        the ``T`` seconds of the longest rollout's steps.
+
+    Raises:
+        ValueError: rollouts on different clocks.
     """
-    tool = placed_index(rollout)
-    if not rollout.legal or tool is None or len(rollout.times) == 0 or not object_names:
-        return None
-    c = _centres(rollout, use_box_centres)
-    idx = [rollout.index(n) for n in object_names]
-    return torch.from_numpy(c[None, :, idx]), torch.from_numpy(c[None, :, tool])
+    times = max((r.times for r in rollouts), key=len)
+    T = len(times)
+    objects = np.empty((len(rollouts), T, len(object_names), 2))
+    tool = np.empty((len(rollouts), T, 2))
+    for i, r in enumerate(rollouts):
+        if not np.array_equal(r.times, times[:len(r.times)]):
+            raise ValueError(f"rollout {i}'s recorded times are not a prefix of the longest "
+                             "rollout's: effects are reduced in batches of one world's rollouts")
+        held = _centres(r, use_box_centres)[np.minimum(np.arange(T), len(r.times) - 1)]
+        objects[i] = held[:, [r.index(n) for n in object_names]]
+        tool[i] = held[:, placed_index(r)]
+    return torch.from_numpy(objects), torch.from_numpy(tool), torch.from_numpy(times)
 
 
 def baseline_centres(baseline: Rollout, object_names: Sequence[str], times: np.ndarray,
@@ -283,7 +303,7 @@ def baseline_centres(baseline: Rollout, object_names: Sequence[str], times: np.n
     r"""``len(times) x D x 2`` object centres of a no-action rollout at the given seconds
     (nearest recorded step, clamped to the last: a run that stopped early stands still after
     it)."""
-    step = _step_seconds(baseline)
+    step = _step_seconds(baseline.times)
     at = np.clip(np.rint(np.asarray(times, float) / step).astype(int), 0,
                  len(baseline.times) - 1)
     idx = [baseline.index(n) for n in object_names]
@@ -302,39 +322,52 @@ def event_step(rollout: Rollout, object_names: Sequence[str],
     Returns:
         ``t_event``, an index into ``rollout.times``.
     """
-    tracks = rollout_tracks(rollout, object_names, params.use_box_centres)
-    if tracks is None:
+    if not _has_effects(rollout) or not object_names:
         return 0
-    return int(event_steps(*tracks, params, torch.from_numpy(rollout.times))[0])
+    objects, tool, times = rollout_tracks([rollout], object_names, params.use_box_centres)
+    return int(event_steps(objects, tool, params, times)[0])
+
+
+def effects_from_rollouts(rollouts: Sequence[Rollout], object_names: Sequence[str],
+                          params: EffectParams, baseline: Rollout | None = None) -> Tensor:
+    r"""The scaled effects of ``m`` actions on each dynamic object, from their rollouts in one
+    world, reduced as one batch of tracks (:func:`rollout_tracks`).
+
+    Args:
+        rollouts: The actions' rollouts (illegal ones, and ones with nothing placed or
+            recorded, have zero effects).
+        object_names: The ``D`` dynamic objects, in the order of the output's rows.
+        params: The effect definition.
+        baseline: The world's no-action rollout, required (and only used) when
+            ``params.counterfactual``.
+
+    Returns:
+        An ``m x D x 2`` tensor (float64) of effects divided by ``params.scale``.
+
+    Raises:
+        ValueError: counterfactual effects without ``baseline``; rollouts on different clocks.
+    """
+    if params.counterfactual and baseline is None:
+        raise ValueError("counterfactual effects need the no-action rollout (baseline)")
+    out = torch.zeros(len(rollouts), len(object_names), params.effect_dim, dtype=torch.float64)
+    rows = [i for i, r in enumerate(rollouts) if _has_effects(r)]
+    if not rows or not object_names:
+        return out
+    objects, tool, times = rollout_tracks([rollouts[i] for i in rows], object_names,
+                                          params.use_box_centres)
+    step = _step_seconds(times.numpy())
+    b = None
+    if params.counterfactual:
+        # The no-action world at the rollouts' steps, as far as a window from their last one.
+        steps = len(times) + int(round(params.window / step))
+        b = torch.from_numpy(baseline_centres(baseline, object_names, np.arange(steps) * step,
+                                              params.use_box_centres))
+    out[rows] = effects_from_tracks(objects, tool, step, params, b, times)
+    return out
 
 
 def effects_from_rollout(rollout: Rollout, object_names: Sequence[str], params: EffectParams,
                          baseline: Rollout | None = None) -> Tensor:
-    r"""The scaled effects of an action on each dynamic object, from its rollout.
-
-    Args:
-        rollout: The action's rollout (an illegal or untracked one gives zero effects).
-        object_names: The ``D`` dynamic objects, in the order of the output rows.
-        params: The effect definition.
-        baseline: The same world's no-action rollout, required (and only used) when
-            ``params.counterfactual``.
-
-    Returns:
-        A ``D x 2`` tensor (float64) of effects divided by ``params.scale``.
-
-    Raises:
-        ValueError: counterfactual effects without ``baseline``.
-    """
-    if params.counterfactual and baseline is None:
-        raise ValueError("counterfactual effects need the no-action rollout (baseline)")
-    tracks = rollout_tracks(rollout, object_names, params.use_box_centres)
-    if tracks is None:
-        return torch.zeros(len(object_names), params.effect_dim, dtype=torch.float64)
-    step = _step_seconds(rollout)
-    b = None
-    if params.counterfactual:
-        # The no-action world at the rollout's steps, as far as a window from its last one.
-        steps = len(rollout.times) + int(round(params.window / step))
-        b = torch.from_numpy(baseline_centres(baseline, object_names, np.arange(steps) * step,
-                                              params.use_box_centres))
-    return effects_from_tracks(*tracks, step, params, b, torch.from_numpy(rollout.times))[0]
+    r"""The scaled effects of an action on each dynamic object, from its rollout: the ``D x 2``
+    tensor (float64) of :func:`effects_from_rollouts` for one rollout."""
+    return effects_from_rollouts([rollout], object_names, params, baseline)[0]

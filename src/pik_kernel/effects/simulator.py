@@ -20,7 +20,7 @@ import torch
 from torch import Tensor
 
 from pik_kernel.action_space import TensorActionSpace
-from pik_kernel.effects.definition import EffectParams, effects_from_rollout, model_inputs
+from pik_kernel.effects.definition import EffectParams, effects_from_rollouts, model_inputs
 from puzzles import Action, Puzzle, Rollout
 
 __all__ = ["SimulatorEffects"]
@@ -28,9 +28,7 @@ __all__ = ["SimulatorEffects"]
 
 def _simulate_chunk(model: SimulatorEffects, actions: list[Action]) -> np.ndarray:
     """Scaled effects of legal actions, in a worker process."""
-    if not actions:
-        return np.zeros((0, model.num_objects, model.effect_dim))
-    return np.stack([model._effects(model.simulate(a)) for a in actions])
+    return model._effects([model.simulate(a) for a in actions])
 
 
 class SimulatorEffects:
@@ -100,9 +98,10 @@ class SimulatorEffects:
         return (f"SimulatorEffects({self.puzzle.name!r}, {kind}, D={self.num_objects}, "
                 f"s={self.effect_dim}, max_time={self.max_time:g})")
 
-    def _effects(self, rollout: Rollout, real: bool = False) -> np.ndarray:
-        return effects_from_rollout(rollout, self.objects, self.params,
-                                    self._baseline(real)).numpy()
+    def _effects(self, rollouts: Sequence[Rollout], real: bool = False) -> np.ndarray:
+        r"""``m x D x s`` scaled effects of rollouts in one world, as one batch."""
+        return effects_from_rollouts(rollouts, self.objects, self.params,
+                                     self._baseline(real)).numpy()
 
     def _baseline(self, real: bool) -> Rollout | None:
         r"""The no-action rollout effects are measured against (counterfactual effects only):
@@ -144,8 +143,8 @@ class SimulatorEffects:
                 res[k::jobs] = part
             out[legal] = res
             return out
-        for i, a in zip(legal, todo, strict=True):
-            out[i] = self._effects(self.simulate(a))
+        if todo:
+            out[legal] = self._effects([self.simulate(a) for a in todo])
         return out
 
     def effects_of_rollout(self, rollout: Rollout) -> Tensor:
@@ -155,7 +154,7 @@ class SimulatorEffects:
             rollout: A rollout in the real puzzle (any length; the event is searched within
                 ``params.horizon`` as for simulated actions).
         """
-        return torch.from_numpy(self._effects(rollout, real=True))
+        return torch.from_numpy(self._effects([rollout], real=True)[0])
 
     def __call__(self, X: Tensor) -> Tensor:
         r"""Effects of encoded actions (every row simulated; see the class caveat).
