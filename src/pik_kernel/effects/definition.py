@@ -206,7 +206,7 @@ def effects_from_tracks(objects: Tensor, tool: Tensor, step: float, params: Effe
         params: the effect definition.
         baseline: ``T_b x D x 2`` centres of the no-action rollout at the same steps, needed
             for ``params.counterfactual``; its window end is clamped to ``T_b - 1`` only, so
-            give it ``T - 1 + round(window / step)`` steps or more to never clamp it.
+            give it ``T + round(window / step)`` steps or more to never clamp it.
         times: the ``T`` seconds of the steps, searched for ``params.horizon`` (default
             ``arange(T) * step``).
 
