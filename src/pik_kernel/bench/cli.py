@@ -464,9 +464,6 @@ def summary(
             raise _fail(str(err)) from None
 
 
-@app.command("agents")
-def agents() -> None:
-    r"""List the agent names and whether each can be built here."""
 def _protocol(setup: str, folds: str, tasks_per_template: int) -> PhyreProtocol:
     from pik_kernel.bench.phyre import PhyreProtocol
 
@@ -581,6 +578,9 @@ def stats(
         raise _fail(str(err)) from None
 
 
+@app.command("agents")
+def agents() -> None:
+    r"""List the agent names and whether each can be built here."""
     width = max(map(len, AGENTS))
     for name in AGENTS:
         try:
