@@ -471,8 +471,11 @@ def _protocol(setup: str, folds: str, tasks_per_template: int) -> PhyreProtocol:
 
 
 def _pairs_by_fold(family: str) -> bool:
-    r"""PHYRE's runs are compared task by task within its folds, other families' by level."""
-    return family.startswith("phyre")
+    r"""Runs of a folded family (PHYRE) are compared puzzle by puzzle within its folds, other
+    families' by puzzle and seed."""
+    from puzzles.families import get_family
+
+    return get_family(family).folded
 
 
 @app.command("compare")

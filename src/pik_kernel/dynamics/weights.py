@@ -24,6 +24,7 @@ from typing import Any
 import torch
 
 from pik_kernel.dynamics.network import DynamicsNetwork, NetworkConfig
+from puzzles.families import DEFAULT_FAMILY, get_family
 
 __all__ = ["REPRODUCE", "WeightsError", "load_network", "reproduce", "shipped_names",
            "shipped_path", "weights_for", "weights_name", "write_checksum"]
@@ -64,8 +65,6 @@ def weights_for(puzzle: Any, fold: int | str | None = None, family: Any = None) 
         ValueError: a fold that does not hold the puzzle out, or one given to a family
             without folds.
     """
-    from puzzles.families import DEFAULT_FAMILY, get_family
-
     fam = get_family(family if family is not None else
                      getattr(puzzle, "family", None) or DEFAULT_FAMILY)
     own = fam.model_family
@@ -82,7 +81,8 @@ def reproduce(name: str) -> str:
         return REPRODUCE.format(family=family)
     setup, _, seed = fold.rpartition("-")
     split = f"{setup}:{seed}:train" if setup else f"{seed}:train"
-    extra = " --tasks-per-template 2" if family == "phyre" else ""
+    per_template = get_family(family).training_tasks_per_template
+    extra = f" --tasks-per-template {per_template}" if per_template else ""
     return f"pik-bench train-dynamics --family {family} --split {split}{extra} --ship"
 
 

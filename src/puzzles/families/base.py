@@ -52,6 +52,12 @@ class Family(ABC):
         training_data: how training rollouts of the family's learned dynamics model are
             drawn, as plain values: fields of ``pik_kernel``'s ``DataConfig`` over that
             class's defaults (e.g. ``{"actions": 200, "stride": 6}``). Empty: those defaults.
+        training_tasks_per_template: how many puzzles of each template the shipped networks
+            trained on (the ``--tasks-per-template`` of the command that reproduces them);
+            ``None``: every training puzzle.
+        folded: whether results are reported per evaluation fold (PHYRE's protocol: AUCCESS
+            per fold, then the mean over folds), so that two agents are compared puzzle by
+            puzzle within each fold rather than by puzzle and seed.
         sets: named sets of its puzzles, each the name of one of :attr:`splits` (Virtual
             Tools: ``{"original": "test", "variations": "train"}``); the first is what
             ``puzzles list`` shows by default. Empty: the family is listed by split.
@@ -69,6 +75,8 @@ class Family(ABC):
     objective: str = "paper"
     palette: Palette = VT_COLORS
     training_data: Mapping[str, Any] = MappingProxyType({})
+    training_tasks_per_template: int | None = None
+    folded: bool = False
     sets: Mapping[str, str] = MappingProxyType({})
     template_column: bool = True
 

@@ -71,6 +71,8 @@ class PhyreFamily(Family):
     r"""The paper's solving / failing / no-action mix (30 / 60 / 10%), 200 actions per task
     instead of the paper's 500, and every 6th step of the 1/60 s clock stored (0.1 s, so that
     60 predicted steps are the effects' 6 s)."""
+    training_tasks_per_template = 2
+    folded = True
 
     def split_names(self, split: str) -> list[str]:
         return tasks.split_tasks(split)
