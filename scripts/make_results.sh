@@ -8,28 +8,28 @@ cd "$(dirname "$0")/.."
 .venv/bin/pik-bench vt --agent causal-pik --label causal-pik-oracle --runs 50 --no-progress \
   --config '{"effects": {"model": "simulator"}}' --out results/vt-causal-pik-oracle.jsonl
 # CausalPIKConfig.fast() (agent causal-pik-fast): coarser imagined physics and closed-form fits
-.venv/bin/pik-bench vt --agent causal-pik --runs 100 --label causal-pik-coarse-closed-form --no-progress \
+.venv/bin/pik-bench vt --agent causal-pik --runs 100 --label causal-pik-fast --no-progress \
   --config '{"mental": {"substep_factor": 2}, "gp": {"gradients": "closed-form"}}' \
-  --out results/vt-causal-pik-coarse-closed-form.jsonl
+  --out results/vt-causal-pik-fast.jsonl
 .venv/bin/pik-bench vt --agent random --runs 100 --out results/vt-random.jsonl --no-progress
 # SSUP as published: reported on seeds 10-109 (its prior was chosen on seeds 0-9)
 .venv/bin/pik-bench vt --agent ssup-published --runs 100 --seed 10 \
   --out results/vt-ssup-published.jsonl --no-progress
 # ... and with the object picked by area and the other tools imagined after a failure
 .venv/bin/pik-bench vt --agent ssup-published --runs 100 --seed 10 --no-progress \
-  --label ssup-published-area-other \
+  --label ssup-published-area-weights-other-tools \
   --config '{"sampling": {"prior_weights": "area"}, "policy": {"other_tools": true}}' \
-  --out results/vt-ssup-published-area-other.jsonl
+  --out results/vt-ssup-published-area-weights-other-tools.jsonl
 # ... and with an illegal prior draw keeping its object and side too
 .venv/bin/pik-bench vt --agent ssup-published --runs 100 --seed 10 --no-progress \
-  --label ssup-published-area-other-keep \
+  --label ssup-published-area-weights-other-tools-keep-choice \
   --config '{"sampling": {"prior_weights": "area", "prior_keep_choice": true}, "policy": {"other_tools": true}}' \
-  --out results/vt-ssup-published-area-other-keep.jsonl
+  --out results/vt-ssup-published-area-weights-other-tools-keep-choice.jsonl
 # ... and with the collision direction noise at 0.1 rad: SSUPConfig.reproduction()
 .venv/bin/pik-bench vt --agent ssup-published --runs 100 --seed 10 --no-progress \
-  --label ssup-published-area-other-keep-dir01 \
+  --label ssup-reproduction \
   --config '{"sampling": {"prior_weights": "area", "prior_keep_choice": true}, "policy": {"other_tools": true}, "mental": {"noise": {"collision_direction": 0.1}}}' \
-  --out results/vt-ssup-published-area-other-keep-dir01.jsonl
+  --out results/vt-ssup-reproduction.jsonl
 .venv/bin/pik-bench vt --agent ssup --runs 100 --out results/vt-ssup.jsonl --no-progress
 .venv/bin/pik-bench vt --agent rbf --runs 100 --out results/vt-rbf.jsonl --no-progress
 # Causal-PIK rows made before the network became the default effect model pin the simulator's effects
@@ -39,11 +39,11 @@ cd "$(dirname "$0")/.."
 .venv/bin/pik-bench vt --agent causal-pik-paper --runs 25 --label causal-pik-paper-band \
   --no-progress --config '{"effects": {"model": "simulator"}, "candidates": {"prior": {"mode": "band", "sigma": 25}}}' \
   --out results/vt-causal-pik-paper-band.jsonl
-# The archives of causal-pik-1round, -5px and -first4 replay only at the commits they were made from
+# The archives of causal-pik-one-round, -5px and -first4 replay only at the commits they were made from
 # (4cc8603, d0ef7c2, b88eeb5; docs/results/MANIFEST.json): these three commands are today's nearest.
-.venv/bin/pik-bench vt --agent causal-pik --runs 50 --label causal-pik-1round --no-progress \
+.venv/bin/pik-bench vt --agent causal-pik --runs 50 --label causal-pik-one-round --no-progress \
   --config '{"effects": {"model": "simulator"}, "deliberation": {"first_mental_rounds": null, "act_threshold": Infinity}, "mental": {"settle": null, "noise": {"position_static": 5, "position_moving": 5}}}' \
-  --out results/vt-causal-pik-1round.jsonl
+  --out results/vt-causal-pik-one-round.jsonl
 # The previous defaults: every rollout run to the time limit, a shorter first deliberation
 # (up to 10 rounds, SSUP 124 rollouts; before that 4 rounds, SSUP 20 rollouts) ...
 .venv/bin/pik-bench vt --agent causal-pik --runs 50 --label causal-pik-first10 --no-progress \

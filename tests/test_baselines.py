@@ -371,7 +371,7 @@ def test_reproduction_is_the_published_preset_with_the_archived_choices():
     archived = {"sampling": {"prior_weights": "area", "prior_keep_choice": True},
                 "policy": {"other_tools": True},
                 "mental": {"noise": {"collision_direction": 0.1}}}
-    # vt-ssup-published-area-other-keep-dir01
+    # vt-ssup-reproduction
     assert build_agent(agent_factory("ssup-published"), archived).config == \
         SSUPConfig.reproduction()
     assert build_agent(agent_factory("ssup-reproduction")).config == SSUPConfig.reproduction()

@@ -47,7 +47,7 @@ LADDER = (
     LadderRow("the paper's loop", "vt-causal-pik-paper", None),
     LadderRow("+ candidates and prior where the objects are", "vt-ladder-paper-plus-candidates",
               "the paper's loop"),
-    LadderRow("+ mental estimates join the GP's data", "vt-causal-pik-1round",
+    LadderRow("+ mental estimates join the GP's data", "vt-causal-pik-one-round",
               "+ candidates and prior where the objects are"),
     LadderRow("+ up to 4 rounds before the first attempt", "vt-causal-pik-5px",
               "+ mental estimates join the GP's data"),
