@@ -11,7 +11,7 @@ from pik_kernel.bench.store import FRAME_COLUMNS, results_frame
 
 pd = pytest.importorskip("pandas")
 
-RESULTS = Path(__file__).resolve().parents[1] / "docs" / "results"
+RESULTS = Path(__file__).resolve().parents[3] / "docs" / "results"
 VT = RESULTS / "vt-random.jsonl.gz"
 PHYRE = RESULTS / "phyre" / "phyre-cross-random.jsonl.gz"
 

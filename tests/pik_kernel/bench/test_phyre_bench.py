@@ -171,7 +171,7 @@ def test_the_phyre_manifest_matches_its_archives():
     from pik_kernel.bench.manifest import describe_records, load_manifest
     from pik_kernel.bench.registry import AGENTS
 
-    folder = Path(__file__).resolve().parents[1] / "docs" / "results" / "phyre"
+    folder = Path(__file__).resolve().parents[3] / "docs" / "results" / "phyre"
     manifest = load_manifest(folder / "MANIFEST.json")
     assert sorted(e.file for e in manifest.values()) == sorted(
         p.name for p in folder.glob("*.jsonl.gz"))

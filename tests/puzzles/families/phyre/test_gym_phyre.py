@@ -18,7 +18,7 @@ from puzzles.gym import env_id, env_name, env_prefix
 
 TASK = "00007:008"
 TASK_ID = "puzzles/phyre-00007-008-v0"
-DOCS = Path(__file__).resolve().parents[1] / "docs"
+DOCS = Path(__file__).resolve().parents[4] / "docs"
 
 
 def test_every_phyre_task_is_registered_under_its_id():

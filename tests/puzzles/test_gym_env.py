@@ -139,7 +139,7 @@ def test_another_family_registers_the_same_way(ramp_ids):
 
 def test_pyproject_declares_the_gymnasium_entry_point():
     tomllib = pytest.importorskip("tomllib")
-    pyproject = Path(__file__).resolve().parents[1] / "pyproject.toml"
+    pyproject = Path(__file__).resolve().parents[2] / "pyproject.toml"
     entry = tomllib.loads(pyproject.read_text())["project"]["entry-points"]["gymnasium.envs"]
     module, _, attr = entry["puzzles"].partition(":")
     assert getattr(sys.modules[module], attr) is puzzles.gym.register_envs

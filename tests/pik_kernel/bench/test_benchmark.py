@@ -31,7 +31,7 @@ from puzzles import Action
 from puzzles.families.vt.library import ORIGINAL_LEVELS
 
 runner = CliRunner()
-RESULTS = Path(__file__).resolve().parents[1] / "docs" / "results"
+RESULTS = Path(__file__).resolve().parents[3] / "docs" / "results"
 
 
 @pytest.fixture(scope="module")
@@ -353,7 +353,7 @@ def test_cli_errors(fake, tmp_path):
 
 def test_ray_executor_with_a_stub_ray(fake, tmp_path, monkeypatch):
     r"""The Ray path (init fallback, in-flight limit, one line per task) on a stand-in module;
-    tests/test_ray.py runs it on a real Ray cluster."""
+    tests/pik_kernel/bench/test_ray.py runs it on a real Ray cluster."""
     import types
 
     calls: dict[str, list] = {"init": [], "in_flight": []}

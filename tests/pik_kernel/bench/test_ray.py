@@ -32,7 +32,8 @@ from pik_kernel.bench.registry import AGENTS
 ray = pytest.importorskip("ray", reason="Ray is not installed: pip install 'pik-kernel[ray]'")
 pytestmark = pytest.mark.ray
 
-TESTS = Path(__file__).resolve().parent
+TESTS = Path(__file__).resolve().parents[2]  # the tests folder, which holds ramp_family
+HERE = Path(__file__).resolve().parent  # this module, whose agents the workers unpickle
 FAMILY = "ramp_family:FAMILY"
 LEVELS = "Ramp,Ramp_low"
 SMALL_BO = {"candidates": {"num_candidates": 32, "prior_candidates": 8, "num_prior": 4},
@@ -47,9 +48,10 @@ def _free_port() -> int:
 
 
 def _env() -> dict[str, str]:
-    r"""This environment with the tests folder on ``PYTHONPATH`` (for ``ramp_family``)."""
+    r"""This environment with the tests folder (for ``ramp_family``) and this module's folder
+    (for its agents) on ``PYTHONPATH``."""
     env = {k: v for k, v in os.environ.items() if k != "RAY_ADDRESS"}
-    env["PYTHONPATH"] = os.pathsep.join(p for p in (str(TESTS), env.get("PYTHONPATH")) if p)
+    env["PYTHONPATH"] = os.pathsep.join(p for p in (str(TESTS), str(HERE), env.get("PYTHONPATH")) if p)
     env["RAY_USAGE_STATS_ENABLED"] = "0"
     return env
 

@@ -8,7 +8,7 @@ import pytest
 from pik_kernel.bench import read_results
 from pik_kernel.bench.reproduce import replay, select
 
-ARCHIVE = Path(__file__).resolve().parents[1] / "docs" / "results"
+ARCHIVE = Path(__file__).resolve().parents[3] / "docs" / "results"
 # Exact replays hold on the machine kind that made the archives; on another one a last-bit
 # difference in a float64 function can change a later decision (docs/results-history.md, "Replays
 # across machines"). These episodes replay on both kinds this project has run on.

@@ -17,7 +17,7 @@ from pik_kernel.bench.migrate import BO_FLAT, SSUP_FLAT, migrate_config, migrate
 from pik_kernel.bench.registry import agent_settings
 from pik_kernel.bench.reproduce import replay
 
-ARCHIVE = Path(__file__).resolve().parents[1] / "docs" / "results"
+ARCHIVE = Path(__file__).resolve().parents[3] / "docs" / "results"
 
 # A Causal-PIK record as the runner wrote it in format pik-bench/1 (vt-causal-pik-paper, seed
 # 0, Basic): flat settings, options since removed, no effect model named (the simulator's).

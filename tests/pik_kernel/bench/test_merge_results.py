@@ -9,7 +9,7 @@ from pathlib import Path
 
 import pytest
 
-SCRIPT = Path(__file__).resolve().parents[1] / "scripts" / "merge_results.py"
+SCRIPT = Path(__file__).resolve().parents[3] / "scripts" / "merge_results.py"
 _spec = importlib.util.spec_from_file_location("merge_results", SCRIPT)
 merge_results = importlib.util.module_from_spec(_spec)
 _spec.loader.exec_module(merge_results)
