@@ -12,27 +12,25 @@ import puzzles.probes as probes
 from puzzles import Action
 from puzzles._native import prefer_native
 from puzzles.families.vt.library import load_puzzle
-from puzzles.probes import DiscProbe, ToolProbe, _ShapeHits
+from puzzles.probes import DiscProbe, ToolProbe
 
 
 @settings(max_examples=20, deadline=None)
 @given(level=st.sampled_from(["Basic", "Bridge", "Chaining", "Falling_A", "Unbox", "Table_B"]),
-       seed=st.integers(0, 2**32 - 1), solids_only=st.booleans())
-def test_compiled_and_pymunk_shape_queries_agree(level, seed, solids_only):
+       seed=st.integers(0, 2**32 - 1), sensors_block=st.booleans())
+def test_compiled_and_pymunk_shape_queries_agree(level, seed, sensors_block):
     puzzle = load_puzzle(level)
     sim = puzzle.new_simulation()
+    rule = sim.physics.placement.model_copy(update={"sensors_block": sensors_block})
+    sim.physics = sim.physics.model_copy(update={"placement": rule})
     rng = np.random.default_rng(seed)
     answers = {True: [], False: []}
-    disc = DiscProbe(sim)
     for action in puzzle.action_space.sample(60, rng):
         parts, x, y, _ = puzzle.action_space.placement(puzzle.action_space.check(action))
-        tool = ToolProbe(sim, parts)
-        tool.body.position = disc.body.position = (x, y)
-        disc.shape.unsafe_set_radius(float(rng.uniform(1, 60)))
+        radius = float(rng.uniform(1, 60))
         for compiled in (True, False):
-            answers[compiled].append(tuple(
-                _ShapeHits(sim.space, shapes, solids_only, compiled)()
-                for shapes in (tool.shapes, [disc.shape])))
+            answers[compiled].append((ToolProbe(sim, parts, compiled).overlaps(x, y),
+                                      DiscProbe(sim, compiled).overlaps(x, y, radius)))
     assert answers[True] == answers[False]
 
 

@@ -12,7 +12,6 @@ import pytest
 from pik_kernel.agents.base import Agent, Episode
 from pik_kernel.agents.random_agent import RandomAgent
 from pik_kernel.agents.ssup import GaussianMixturePolicy, RunningStats, SSUPAgent, SSUPConfig
-from pik_kernel.agents.ssup.agent import _Run
 from pik_kernel.auccess import auccess
 from puzzles import Action
 from puzzles.families.vt.library import load_puzzle
@@ -349,7 +348,7 @@ def test_published_preset_follows_the_paper():
 
 
 def test_a_failed_placement_is_imagined_with_the_other_tools(basic):
-    run = _Run(SSUPAgent(SSUPConfig.of(policy={"other_tools": True})), basic, 0)
+    run = SSUPAgent(SSUPConfig.of(policy={"other_tools": True})).begin(basic, 0, [])
     run.pool = run.initialise()
     run.chosen = (run.pool[0], "best")
     failed = Action("obj1", 250.0, 400.0)  # far from the ball: fails
@@ -360,7 +359,7 @@ def test_a_failed_placement_is_imagined_with_the_other_tools(basic):
     assert others == [Action("obj2", 250.0, 400.0), Action("obj3", 250.0, 400.0)]
     assert run.n_rollouts == before[0] + 2 * run.cfg.deliberation.mental_samples
     assert run.stats.n == before[1] + 3  # the real outcome and the two imagined ones
-    off = _Run(SSUPAgent(), basic, 0)
+    off = SSUPAgent().begin(basic, 0, [])
     off.pool, off.chosen = [], (run.chosen[0], "best")
     off.observe(1, failed, rollout, 0.0)
     assert off.pool == [] and off.n_rollouts == 0

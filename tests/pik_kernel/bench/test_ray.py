@@ -51,7 +51,8 @@ def _env() -> dict[str, str]:
     r"""This environment with the tests folder (for ``ramp_family``) and this module's folder
     (for its agents) on ``PYTHONPATH``."""
     env = {k: v for k, v in os.environ.items() if k != "RAY_ADDRESS"}
-    env["PYTHONPATH"] = os.pathsep.join(p for p in (str(TESTS), str(HERE), env.get("PYTHONPATH")) if p)
+    paths = (str(TESTS), str(HERE), env.get("PYTHONPATH"))
+    env["PYTHONPATH"] = os.pathsep.join(p for p in paths if p)
     env["RAY_USAGE_STATS_ENABLED"] = "0"
     return env
 

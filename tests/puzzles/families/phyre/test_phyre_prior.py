@@ -6,7 +6,6 @@ import numpy as np
 import pytest
 
 from pik_kernel.agents.ssup import SSUPAgent, SSUPConfig
-from pik_kernel.agents.ssup.agent import _Run
 from puzzles.actions import UniformPrior
 from puzzles.families import get_family
 from puzzles.families.phyre import BallAction
@@ -121,7 +120,7 @@ def test_a_category_is_refused(phyre):
 
 def test_ssup_on_phyre_uses_the_ball_prior_and_pixel_spreads(phyre):
     puzzle = phyre[TASKS[0]]
-    run = _Run(SSUPAgent(SSUPConfig.of(sampling={"num_prior_per_category": 1})), puzzle, 0)
+    run = SSUPAgent(SSUPConfig.of(sampling={"num_prior_per_category": 1})).begin(puzzle, 0, [])
     assert isinstance(run.prior, BallObjectPrior) and "BallObjectPrior" in run.notes[0]
     run.initialise()
     pol = run.policy
