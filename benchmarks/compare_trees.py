@@ -10,6 +10,7 @@ Workloads (each prints its own seconds):
 * ``rollouts``: real rollouts of seeded random legal placements on five levels (3 times);
 * ``legality``: the fast legality check of many placements (``Puzzle.legal_mask``);
 * ``mental``: noisy mental rollouts (with the settle rule);
+* ``phyre``: real rollouts of seeded legal ball placements on 30 PHYRE tasks;
 * ``decisions``: the summed decision time of Causal-PIK, RBF and SSUP episodes;
 * ``causal-pik``: the summed decision time of default Causal-PIK episodes (network effects)
   on four levels;
@@ -34,7 +35,10 @@ WORKLOADS = {
     "rollouts": """
 import time, numpy as np
 from puzzles.families.vt.library import load_puzzle
-from puzzles.priors import uniform_legal
+try:  # where the tree keeps it (before the object prior moved: puzzles.families.vt.priors)
+    from puzzles.priors import uniform_legal
+except ImportError:
+    from puzzles.families.vt.priors import uniform_legal
 puzzles = [load_puzzle(n) for n in {levels}]
 acts = [[uniform_legal(p, np.random.default_rng(i)) for i in range(12)] for p in puzzles]
 t = time.perf_counter()
@@ -63,7 +67,10 @@ import time, numpy as np
 from dataclasses import replace
 from puzzles.families.vt.library import load_puzzle
 from puzzles.noise import MentalSimulator, NoiseParams
-from puzzles.priors import uniform_legal
+try:  # where the tree keeps it (before the object prior moved: puzzles.families.vt.priors)
+    from puzzles.priors import uniform_legal
+except ImportError:
+    from puzzles.families.vt.priors import uniform_legal
 from puzzles.rollout import SettleRule
 puzzles = [load_puzzle(n) for n in {levels}]
 noise = replace(NoiseParams(), position_static=2.5, position_moving=2.5)
@@ -74,6 +81,19 @@ for s, a in zip(sims, acts):
     for x in a:
         for k in range(3):
             s.run(x, seed=k)
+print(time.perf_counter() - t)
+""",
+    "phyre": """
+import time, numpy as np
+from puzzles.families import get_family
+family = get_family("phyre")
+puzzles = [family.load_puzzle(n) for n in family.puzzle_names()[:120:4]]
+acts = [[a for a in p.action_space.sample(40, np.random.default_rng(0)) if p.is_legal(a)][:10]
+        for p in puzzles]
+t = time.perf_counter()
+for p, a in zip(puzzles, acts):
+    for x in a:
+        p.run(x)
 print(time.perf_counter() - t)
 """,
     "decisions": """
