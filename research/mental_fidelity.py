@@ -6,11 +6,10 @@ For each of the 20 original levels this draws the candidate set of a Causal-PIK 
 (seed 0, the defaults), runs every candidate once in the true simulator, and takes up to
 ``--actions`` candidates that solve and as many legal ones that do not. Each is then run in
 ``--worlds`` noisy worlds of :class:`~puzzles.noise.MentalSimulator` (SSUP's noise, or
-``NoiseParams`` fields overridden by ``--noise``, e.g. ``'{"position_moving": 2.5}'``), free and
-conditioned on the real no-action outcome (``condition_on_baseline``), and the table gives:
-how often doing nothing solves a free world, and how often a real solution and a real failure
-solve the imagined worlds. A mental simulator useful for choosing actions has the second well
-above the third.
+``NoiseParams`` fields overridden by ``--noise``, e.g. ``'{"position_moving": 2.5}'``), and the
+table gives: how often doing nothing solves an imagined world, and how often a real solution
+and a real failure solve the imagined worlds. A mental simulator useful for choosing actions
+has the second well above the third.
 """
 
 from __future__ import annotations
@@ -41,11 +40,10 @@ def level_row(level: str, worlds: int, n_actions: int, seed: int, noise: NoisePa
     solving = [a for a, r in zip(acts, runs) if r.solved][:n_actions]
     failing = [a for a, r in zip(acts, runs) if r.legal and not r.solved][:n_actions]
     row = {"level": level, "solving": len(solving)}
-    for name, cond in (("free", False), ("conditioned", True)):
-        sim = MentalSimulator(puzzle, noise, seed=seed, condition_on_baseline=cond)
-        row[f"{name} nothing"] = float(np.mean([sim.baseline(s).solved for s in range(worlds)]))
-        row[f"{name} solution"] = solve_rate(sim, solving, worlds)
-        row[f"{name} failure"] = solve_rate(sim, failing, worlds)
+    sim = MentalSimulator(puzzle, noise, seed=seed)
+    row["nothing"] = float(np.mean([sim.baseline(s).solved for s in range(worlds)]))
+    row["solution"] = solve_rate(sim, solving, worlds)
+    row["failure"] = solve_rate(sim, failing, worlds)
     return row
 
 

@@ -12,10 +12,10 @@ from hypothesis import strategies as st
 
 from puzzles import geometry
 from puzzles._native import prefer_native
+from puzzles.building import COLTYPE_PLACED, COLTYPE_SENSOR, COLTYPE_SOLID
 from puzzles.families.vt.library import load_puzzle, load_puzzle_spec
 from puzzles.geometry import box_distance, convex_hull, convex_polygon_distance
 from puzzles.noise import (
-    REDRAW,
     MentalSimulator,
     NoiseParams,
     coarser_physics,
@@ -39,7 +39,7 @@ from puzzles.score import (
     shaped_value,
 )
 from puzzles.spec import parse_spec
-from puzzles.world import COLTYPE_PLACED, COLTYPE_SENSOR, COLTYPE_SOLID, Simulation
+from puzzles.world import Simulation
 
 SOLVING = ("obj1", 90, 400)  # solves Basic in the true world
 SOLVING_UNSUPPORT = ("obj1", 107, 511)  # solves Unsupport in the true world
@@ -581,42 +581,12 @@ def unsupport() -> Puzzle:
     return load_puzzle("Unsupport")  # the noise alone solves most of its imagined worlds
 
 
-def test_conditioned_worlds_agree_with_the_real_no_action_outcome(unsupport):
-    free = MentalSimulator(unsupport, seed=5)
-    kept = MentalSimulator(unsupport, seed=5, condition_on_baseline=True)
-    seeds = range(8)
-    assert any(free.baseline(s).solved for s in seeds)  # the failure mode being fixed
-    assert not any(kept.baseline(s).solved for s in seeds)
-    for s in seeds:  # a world that already agrees is not redrawn
-        if not free.baseline(s).solved:
-            _same(free.run(SOLVING_UNSUPPORT, seed=s), kept.run(SOLVING_UNSUPPORT, seed=s))
-            assert free.scene(s) == kept.scene(s)
-    assert kept.baseline(3) is kept.baseline(3)  # cached
-    _same(kept.baseline(3), MentalSimulator(unsupport, seed=5,
-                                            condition_on_baseline=True).baseline(3))
-
-
-def test_redraws_are_bounded(unsupport, monkeypatch):
-    sim = MentalSimulator(unsupport, seed=5, condition_on_baseline=True, max_redraws=2)
-    calls = []
-    original = sim._simulate
-
-    def always_solving_baseline(action, entropy, record):
-        if action is not None:
-            return original(action, entropy, record)
-        calls.append(entropy)
-        return Rollout(action=None, status="solved", time=1.0)
-
-    monkeypatch.setattr(sim, "_simulate", always_solving_baseline)
-    sim.run(SOLVING_UNSUPPORT, seed=0, record=False)
-    assert len(calls) == 3  # the sample and 2 redraws, all "solving": the first is kept
-    assert calls[1][-2:] == (REDRAW, 1) and calls[2][-2:] == (REDRAW, 2)
-
-
-def test_imagined_score_of_doing_nothing_is_zero(unsupport, basic):
+def test_imagined_score_of_doing_nothing_is_zero_where_nothing_fails(unsupport, basic):
     for puzzle in (unsupport, basic):
-        sim = MentalSimulator(puzzle, seed=2, condition_on_baseline=True)
-        for s in range(4):
+        sim = MentalSimulator(puzzle, seed=2)
+        failing = [s for s in range(8) if not sim.baseline(s).solved]
+        assert failing
+        for s in failing:
             assert imagined_score(puzzle, sim, None, s) == 0.0
             value = imagined_score(puzzle, sim, SOLVING, s)
             assert 0.0 <= value <= 1.0

@@ -27,11 +27,10 @@ from puzzles.noise.scene import (
     scene_contacts,
     static_groups,
 )
-from puzzles.noise.simulator import REDRAW, MentalSimulator, coarser_physics, merged_substeps
+from puzzles.noise.simulator import MentalSimulator, coarser_physics, merged_substeps
 
 __all__ = [
     "MAX_MOVING_DRAWS",
-    "REDRAW",
     "MentalSimulator",
     "NoiseParams",
     "SceneContacts",

@@ -26,11 +26,7 @@ from puzzles.rollout import Rollout, SettleRule
 from puzzles.spec import PuzzleSpec
 from puzzles.world import Simulation
 
-__all__ = ["REDRAW", "MentalSimulator", "coarser_physics", "merged_substeps"]
-
-REDRAW = 0x5EED
-"""Entropy marker of a redrawn sample (``condition_on_baseline``)."""
-
+__all__ = ["MentalSimulator", "coarser_physics", "merged_substeps"]
 
 def _noop(sim: Simulation) -> None:
     return None
@@ -92,13 +88,6 @@ class MentalSimulator:
         cache_size: number of noisy scenes (and of their no-action rollouts, see
             :meth:`baseline`) kept by sample entropy, so that evaluating several actions on
             the same samples draws each scene once.
-        condition_on_baseline: Keep only imagined worlds that agree with what the agent knows
-            of the real one: doing nothing does not solve the puzzle. A sample whose noisy
-            no-action rollout solves is redrawn (entropy ``(..., REDRAW, r)``, ``r = 1, 2,
-            ...``), up to ``max_redraws`` times; a sample that already agrees is unchanged.
-            Without it, SSUP's noise alone solves about half the noisy scenes of some Virtual
-            Tools levels, and every action, one that touches nothing included, "solves" them.
-        max_redraws: Redraws per sample before the first draw is kept as it is.
         settle: End a rollout's physics once its bodies are still (see
             :class:`~puzzles.rollout.SettleRule`); ``None`` (the default) runs every rollout to
             the win, sleep or the time limit. Collision noise keeps resting contacts
@@ -113,8 +102,7 @@ class MentalSimulator:
 
     def __init__(self, puzzle: Puzzle, params: NoiseParams | None = None, seed: int = 0, *,
                  copy_first_point: bool = False, max_moving_draws: int = MAX_MOVING_DRAWS,
-                 cache_size: int = 256, condition_on_baseline: bool = False,
-                 max_redraws: int = 20, settle: SettleRule | None = None,
+                 cache_size: int = 256, settle: SettleRule | None = None,
                  substep_factor: int = 1):
         self.puzzle = puzzle
         self.settle = settle
@@ -125,13 +113,10 @@ class MentalSimulator:
         self.copy_first_point = copy_first_point
         self.max_moving_draws = max_moving_draws
         self.cache_size = cache_size
-        self.condition_on_baseline = condition_on_baseline
-        self.max_redraws = max_redraws
         self._stream = np.random.default_rng(self.seed)
         self._contacts: SceneContacts | None = None
         self._scenes: OrderedDict[tuple[int, ...], PuzzleSpec] = OrderedDict()
         self._baselines: OrderedDict[tuple[int, ...], Rollout] = OrderedDict()
-        self._resolved: OrderedDict[tuple[int, ...], tuple[int, ...]] = OrderedDict()
 
     def __repr__(self) -> str:
         coarse = f", substep_factor={self.substep_factor}" if self.substep_factor != 1 else ""
@@ -187,26 +172,12 @@ class MentalSimulator:
         return self._cached(self._baselines, entropy,
                             lambda: self._simulate(None, entropy, record=True))
 
-    def _resolve(self, entropy: tuple[int, ...]) -> tuple[int, ...]:
-        """The entropy actually used for a sample (see ``condition_on_baseline``)."""
-        if not self.condition_on_baseline:
-            return entropy
-        return self._cached(self._resolved, entropy, lambda: self._first_agreeing(entropy))
-
-    def _first_agreeing(self, entropy: tuple[int, ...]) -> tuple[int, ...]:
-        """The first of the sample and its redraws whose no-action rollout fails, else the
-        sample itself."""
-        for e in [entropy] + [entropy + (REDRAW, r) for r in range(1, self.max_redraws + 1)]:
-            if not self._no_action(e).solved:
-                return e
-        return entropy
-
     def _run(self, action: Any, entropy: tuple[int, ...], record: bool) -> Rollout:
-        return self._simulate(action, self._resolve(entropy), record)
+        return self._simulate(action, entropy, record)
 
     def scene(self, seed: int) -> PuzzleSpec:
         """The noisy scene of sample ``seed`` (as used by :meth:`run` with that seed)."""
-        entropy = self._resolve((self.seed, _check_seed(seed)))
+        entropy = (self.seed, _check_seed(seed))
         return self._scene(entropy, self._generators(entropy)[0])
 
     def baseline(self, seed: int) -> Rollout:
@@ -214,7 +185,7 @@ class MentalSimulator:
         that imagined world, against which a mental rollout on the same sample is scored
         (:func:`puzzles.score.imagined_score`). Its collision noise is drawn as for any run
         with that seed."""
-        return self._no_action(self._resolve((self.seed, _check_seed(seed))))
+        return self._no_action((self.seed, _check_seed(seed)))
 
     def run(self, action: Any, seed: int | None = None, record: bool = True) -> Rollout:
         r"""One noisy rollout.
