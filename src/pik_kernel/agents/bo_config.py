@@ -5,8 +5,8 @@ r"""The configuration of the Bayesian-optimisation loop shared by Causal-PIK and
 (:class:`GPConfig`), the effect model (:class:`EffectsConfig`) and mental simulation
 (:class:`~pik_kernel.agents.mental.MentalConfig`, shared with SSUP). A field is set through its
 section: ``CausalPIKConfig.of(candidates={"num_candidates": 64}, mental={"settle": None})``. The
-results behind each default are in ``docs/results.md``; the archived configurations in
-``docs/results/MANIFEST.json``.
+results behind each default are in ``docs/results-history.md`` ("How the defaults were
+chosen"); the archived configurations in ``docs/results/MANIFEST.json``.
 """
 
 from __future__ import annotations
@@ -208,7 +208,7 @@ class CausalPIKConfig:
     The defaults depart from the paper's loop (:meth:`paper`) where the paper leaves room: half
     the candidates come from the object prior and are snapped onto surfaces, every mental
     estimate joins the GP's data, the first attempt deliberates for up to 20 rounds, and mental
-    rollouts stop once their bodies are still (``docs/results.md`` has the measurements).
+    rollouts stop once their bodies are still (``docs/results-history.md`` has the measurements).
 
     Attributes:
         candidates: initial data and candidates (:class:`CandidateConfig`).
@@ -257,7 +257,7 @@ class CausalPIKConfig:
         with the defaults' deliberation where its text is silent: every mental estimate joins
         the GP's data, the first attempt deliberates for up to 20 rounds and stops at a
         candidate that solved in all its imagined worlds, and settled rollouts stop. The
-        evidence is the ablation ladder in ``docs/results.md``.
+        evidence is the ablation ladder in ``docs/results-history.md``.
 
         Args:
             sections: sections to change from that configuration (as for :meth:`of`).
@@ -276,7 +276,7 @@ class CausalPIKConfig:
         (``mental.substep_factor=2``) and the GP fits' closed-form gradients
         (``gp.gradients="closed-form"``). The agent then imagines a coarser world than the
         real one, and its fits part from autograd's in the last digits, so its actions are
-        not the defaults' (``docs/results.md`` compares the two).
+        not the defaults' (``docs/results-history.md`` compares the two).
 
         Args:
             sections: sections to change from that configuration (as for :meth:`of`).

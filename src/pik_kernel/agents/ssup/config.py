@@ -275,7 +275,7 @@ class SSUPConfig:
           Main text: "an x-coordinate in an area that extends slightly beyond the width of the
           object and a y-coordinate either above or below that object"; the uniform
           distributions and the 25 px jitter are *inferred*. Chosen on seeds 0-9 against the
-          band and extent shapes (``docs/results.md``).
+          band and extent shapes (``docs/results-history.md``).
         - **num_prior_per_category = 3**: *inferred* (reimplementations of the SI's algorithm).
         - **epsilon 0.3, the natural-gradient REINFORCE step (learning rate 0.25), the
           running-mean baseline, real outcomes weighing 3**: *ours*; the main text says only
@@ -304,7 +304,7 @@ class SSUPConfig:
     @classmethod
     def reproduction(cls, **sections: Any) -> SSUPConfig:
         r""":meth:`published` with four *inferred* choices that bring it closer to the
-        published runs (``docs/results.md``, "SSUP as published"):
+        published runs (``docs/results-history.md``, "SSUP as published"):
 
         - ``prior_weights="area"``: the prior picks its object in proportion to its area;
           inferred from where the published first attempts lie (over Unsupport's balls,
@@ -322,8 +322,8 @@ class SSUPConfig:
           first attempts there fail most of the time.
 
         Each was chosen on seeds 0-9 and reported on others; the measurements are in
-        ``docs/results.md`` ("Unsupport solves itself in imagination" and the sections before
-        it).
+        ``docs/results-history.md`` ("Unsupport solves itself in imagination" and the sections
+        before it).
 
         Args:
             sections: sections to change from that configuration (as for :meth:`of`).
