@@ -1,4 +1,4 @@
-"""World building from per-spec recipes (``puzzles.world._recipes``): the same worlds as a first
+"""World building from per-spec recipes (``puzzles.building._recipes``): the same worlds as a first
 build, the same errors every time, and no recipes kept past their spec."""
 
 from __future__ import annotations
@@ -8,7 +8,7 @@ import gc
 import numpy as np
 import pytest
 
-import puzzles.world as world_module
+import puzzles.building as building
 from puzzles.families.phyre import FAMILY
 from puzzles.families.vt.library import load_puzzle
 from puzzles.spec import PuzzleFormatError
@@ -28,9 +28,9 @@ def test_a_world_from_cached_recipes_runs_as_a_first_build(puzzle):
     actions = [None, *(puzzle.action_space.sample_legal(rng) for _ in range(3))]
     for action in actions:
         spec = puzzle.spec.model_copy()  # a new spec object: its first build computes recipes
-        assert id(spec) not in world_module._RECIPES
+        assert id(spec) not in building._RECIPES
         first = puzzle.run(action, spec=spec)
-        assert world_module._RECIPES[id(spec)][0]() is spec
+        assert building._RECIPES[id(spec)][0]() is spec
         assert _same(first, puzzle.run(action, spec=spec))
 
 
@@ -43,14 +43,14 @@ def test_a_spec_whose_mass_chipmunk_would_abort_on_raises_at_every_build():
     for _ in range(2):
         with pytest.raises(PuzzleFormatError, match=objects[k].name):
             puzzle.new_simulation(spec)
-    assert id(spec) not in world_module._RECIPES
+    assert id(spec) not in building._RECIPES
 
 
 def test_recipes_go_with_their_spec():
     spec = load_puzzle("Basic").spec.model_copy()
     load_puzzle("Basic").new_simulation(spec)
     key = id(spec)
-    assert key in world_module._RECIPES
+    assert key in building._RECIPES
     del spec
     gc.collect()
-    assert key not in world_module._RECIPES
+    assert key not in building._RECIPES

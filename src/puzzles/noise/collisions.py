@@ -28,8 +28,9 @@ import pymunk as pm
 from pymunk._chipmunk_cffi import ffi, lib
 
 from puzzles._native import chipmunk_function, enabled, load, void_pointer
+from puzzles.building import COLTYPE_PLACED, COLTYPE_SOLID
 from puzzles.noise.params import NoiseParams
-from puzzles.world import COLTYPE_PLACED, COLTYPE_SOLID, Simulation
+from puzzles.world import Simulation
 
 __all__ = ["collision_noise"]
 
