@@ -15,7 +15,7 @@ from typing import Any, TypeVar
 
 from puzzles.suggest import close_names, suggestion
 
-__all__ = ["UnknownFieldError", "replace_sections"]
+__all__ = ["Sectioned", "UnknownFieldError", "replace_sections"]
 
 C = TypeVar("C")
 
@@ -77,3 +77,15 @@ def _replaced(current: Any, value: Any, where: str) -> Any:
     if isinstance(current, tuple) and isinstance(value, list):
         return tuple(value)
     return value
+
+
+class Sectioned:
+    r"""Mixin of an agent config made of sections: :meth:`of` builds the default config with
+    some sections changed."""
+
+    @classmethod
+    def of(cls: type[C], **sections: Any) -> C:
+        r"""The default config with sections changed, each given as a section or a mapping of
+        its fields (``CausalPIKConfig.of(candidates={"num_candidates": 64})``; see
+        :func:`replace_sections`)."""
+        return replace_sections(cls(), sections)

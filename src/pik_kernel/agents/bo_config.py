@@ -17,7 +17,7 @@ from typing import Any, Literal
 
 from pik_kernel.agents.checks import check_choice, check_int, check_real
 from pik_kernel.agents.mental import MentalConfig
-from pik_kernel.configs import replace_sections
+from pik_kernel.configs import Sectioned, replace_sections
 from pik_kernel.effects import EffectParams
 from puzzles.actions import UniformPrior
 from puzzles.noise import NoiseParams
@@ -202,7 +202,7 @@ class EffectsConfig:
 
 
 @dataclass(frozen=True)
-class CausalPIKConfig:
+class CausalPIKConfig(Sectioned):
     r"""Every number of the Bayesian-optimisation loop (shared by Causal-PIK and RBF-BO).
 
     The defaults depart from the paper's loop (:meth:`paper`) where the paper leaves room: half
@@ -223,13 +223,6 @@ class CausalPIKConfig:
     gp: GPConfig = field(default_factory=GPConfig)
     effects: EffectsConfig = field(default_factory=EffectsConfig)
     mental: MentalConfig = field(default_factory=MentalConfig)
-
-    @classmethod
-    def of(cls, **sections: Any) -> CausalPIKConfig:
-        r"""The default config with sections changed, each given as a section or a mapping of
-        its fields (``CausalPIKConfig.of(candidates={"num_candidates": 64})``; see
-        :func:`~pik_kernel.configs.replace_sections`)."""
-        return replace_sections(cls(), sections)
 
     @classmethod
     def paper(cls, **sections: Any) -> CausalPIKConfig:

@@ -15,7 +15,7 @@ from typing import Any
 from pik_kernel.agents.bo_config import CausalPIKConfig
 from pik_kernel.agents.checks import check_choice, check_int, check_real
 from pik_kernel.agents.mental import MentalConfig
-from pik_kernel.configs import replace_sections
+from pik_kernel.configs import Sectioned, replace_sections
 from puzzles.noise import NoiseParams
 from puzzles.priors import MODES as PRIOR_MODES
 from puzzles.priors import WEIGHTS as PRIOR_WEIGHTS
@@ -223,7 +223,7 @@ def _ssup_mental() -> MentalConfig:
 
 
 @dataclass(frozen=True)
-class SSUPConfig:
+class SSUPConfig(Sectioned):
     r"""Every parameter of :class:`SSUPAgent`, in sections; a field is set through its section
     (``SSUPConfig.of(deliberation={"mental_samples": 2}, mental={"settle": None})``).
 
@@ -245,12 +245,6 @@ class SSUPConfig:
     deliberation: SSUPDeliberation = field(default_factory=SSUPDeliberation)
     policy: PolicyConfig = field(default_factory=PolicyConfig)
     mental: MentalConfig = field(default_factory=_ssup_mental)
-
-    @classmethod
-    def of(cls, **sections: Any) -> SSUPConfig:
-        r"""The default config with sections changed, each given as a section or a mapping of
-        its fields (see :func:`~pik_kernel.configs.replace_sections`)."""
-        return replace_sections(cls(), sections)
 
     @classmethod
     def published(cls, **sections: Any) -> SSUPConfig:
