@@ -47,13 +47,13 @@ def main(argv: list[str] | None = None) -> int:
         todo += chosen
         owner += [label] * len(chosen)
     results = replay_all(todo, args.jobs)
-    print(f"{'label':18s} {'runs':>5s} {'identical':>9s}")
+    print(f"{'label':24s} {'runs':>5s} {'identical':>9s}")
     bad = 0
     for label in args.labels:
         mine = [r for r, o in zip(results, owner) if o == label]
         same = sum(r.identical for r in mine)
         bad += len(mine) - same
-        print(f"{label:18s} {len(mine):5d} {same:9d}")
+        print(f"{label:24s} {len(mine):5d} {same:9d}")
         for r in mine:
             for d in r.differences:
                 print(f"  {r.puzzle} seed {r.seed}: {d}")
