@@ -496,6 +496,12 @@ def compare(
     setup: Annotated[str, typer.Option(help="PHYRE: cross or within.")] = "cross",
     tasks_per_template: Annotated[int, typer.Option(
         help="PHYRE: the protocol's tasks per test template (0: all).", min=0)] = 2,
+    split: Annotated[str | None, typer.Option(
+        help="The family's split whose levels are compared (default its test split; VT: "
+             "train for the variations).")] = None,
+    resample: Annotated[str, typer.Option(
+        help="What the intervals resample: runs (within each level) or levels (for one run "
+             "per level).")] = "runs",
 ) -> None:
     r"""AUCCESS of two result sets and their difference paired by (level, seed), or on PHYRE
     by task within each fold, with bootstrap 95 % intervals."""
@@ -515,7 +521,7 @@ def compare(
                 protocol = _protocol(setup, folds, tasks_per_template)
                 text = phyre_comparison_markdown(_load(files), protocol, *labels, boot=boot)
             else:
-                levels = get_family(family).puzzle_names()
+                levels = get_family(family).puzzle_names(split)
                 if labels is None:
                     if len(files) != 2:
                         raise BenchmarkError(f"compare needs two results files (or --labels), "
@@ -527,7 +533,8 @@ def compare(
                             for name in labels}
                 named = {name: run_scores_by_level(recs, levels, first_seed, runs)
                          for name, recs in sets.items()}
-                text = file_comparison_markdown(named, levels, runs, boot, per_level)
+                text = file_comparison_markdown(named, levels, runs, boot, per_level,
+                                                resample=resample)
     except (BenchmarkError, ValueError) as err:
         raise _fail(str(err)) from None
     typer.echo(text)

@@ -27,8 +27,9 @@ from pik_kernel.bench.summary import bootstrap_ci
 RunScores = dict[tuple[str, int], float]
 """``{(level, run): score}``: a run's AUCCESS contribution, runs counted from the first seed."""
 
-__all__ = ["Estimate", "RunScores", "auccess_estimate", "complete_runs", "file_comparison_markdown",
-           "paired_difference", "per_level", "phyre_comparison_markdown", "run_scores_by_level"]
+__all__ = ["RESAMPLE", "Estimate", "RunScores", "auccess_estimate", "complete_runs",
+           "file_comparison_markdown", "paired_difference", "per_level",
+           "phyre_comparison_markdown", "run_scores_by_level"]
 
 
 @dataclass(frozen=True)
@@ -73,34 +74,47 @@ def per_level(scores: RunScores, levels: Sequence[str], runs: int) -> list[np.nd
     return [np.array([scores[(level, s)] for s in range(runs)]) for level in levels]
 
 
+RESAMPLE = ("runs", "levels")
+"""What a bootstrap interval resamples: each level's runs (the levels fixed), or the levels
+(for one run per level, as on Virtual Tools' variations)."""
+
+
 def auccess_estimate(scores: RunScores, levels: Sequence[str], runs: int, boot: int,
-                     rng: np.random.Generator, ci: float = 0.95) -> Estimate:
+                     rng: np.random.Generator, ci: float = 0.95,
+                     resample: str = "runs") -> Estimate:
     r"""AUCCESS (the mean over levels of each level's mean run score) on runs ``0..runs-1``,
-    with its bootstrap interval (``boot`` resamples of each level's runs, drawn from ``rng``)."""
+    with its bootstrap interval (``boot`` resamples, drawn from ``rng``, of each level's runs
+    or, with ``resample="levels"``, of the levels' mean scores)."""
+    if resample not in RESAMPLE:
+        raise ValueError(f"resample must be one of {list(RESAMPLE)}, got {resample!r}")
     arrays = per_level(scores, levels, runs)
-    low, high = bootstrap_ci(arrays, boot, ci, rng)
-    return Estimate(float(np.mean([a.mean() for a in arrays])), low, high, runs)
+    means = np.array([a.mean() for a in arrays])
+    low, high = bootstrap_ci(arrays if resample == "runs" else [means], boot, ci, rng)
+    return Estimate(float(means.mean()), low, high, runs)
 
 
 def paired_difference(a: RunScores, b: RunScores, levels: Sequence[str], runs: int, boot: int,
-                      rng: np.random.Generator, ci: float = 0.95) -> Estimate:
+                      rng: np.random.Generator, ci: float = 0.95,
+                      resample: str = "runs") -> Estimate:
     r"""AUCCESS of ``a`` minus ``b``, paired by ``(level, run)``, on the runs both have complete
-    (at most ``runs`` per level), with its bootstrap interval. Raises ``ValueError`` when they
-    share no complete run."""
+    (at most ``runs`` per level), with its bootstrap interval (``resample`` as for
+    :func:`auccess_estimate`). Raises ``ValueError`` when they share no complete run."""
     k = min(complete_runs(a, levels, runs), complete_runs(b, levels, runs))
     if k == 0:
         raise ValueError("the two result sets share no seed run on every level")
     diff = {key: a[key] - b[key] for key in a if key[1] < k}
-    return auccess_estimate(diff, levels, k, boot, rng, ci)
+    return auccess_estimate(diff, levels, k, boot, rng, ci, resample)
 
 
 def file_comparison_markdown(named: Mapping[str, RunScores], levels: Sequence[str], runs: int,
-                             boot: int = 2000, show_levels: bool = False, seed: int = 0) -> str:
+                             boot: int = 2000, show_levels: bool = False, seed: int = 0,
+                             resample: str = "runs") -> str:
     r"""Two result sets side by side (``named``: exactly two, ``{name: scores}``): each one's
     AUCCESS with its interval, then their paired difference; ``show_levels`` adds each level's
     AUCCESS in both and its paired difference with the interval of that level's runs.
 
-    One generator seeded with ``seed`` draws every interval, in the order printed.
+    One generator seeded with ``seed`` draws every interval, in the order printed; ``resample``
+    says what the overall intervals resample (:func:`auccess_estimate`).
     """
     if len(named) != 2:
         raise ValueError(f"a comparison needs exactly two result sets, got {len(named)}")
@@ -110,10 +124,10 @@ def file_comparison_markdown(named: Mapping[str, RunScores], levels: Sequence[st
         k = complete_runs(scores, levels, runs)
         if k == 0:
             raise ValueError(f"{name}: no seed run on every level of {list(levels)}")
-        e = auccess_estimate(scores, levels, k, boot, rng)
+        e = auccess_estimate(scores, levels, k, boot, rng, resample=resample)
         lines.append(f"| `{name}` | {k} | {e.mean:.1f} | [{e.low:.1f}, {e.high:.1f}] |")
     (name_a, a), (name_b, b) = named.items()
-    d = paired_difference(a, b, levels, runs, boot, rng)
+    d = paired_difference(a, b, levels, runs, boot, rng, resample=resample)
     lines += ["", f"{name_a} - {name_b}, paired on {d.runs} runs per level: {d.mean:+.1f} "
                   f"[{d.low:+.1f}, {d.high:+.1f}]"]
     if show_levels:

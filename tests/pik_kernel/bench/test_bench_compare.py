@@ -67,6 +67,21 @@ def test_paired_difference_is_the_difference_of_the_means(runs):
     assert (same.mean, same.low, same.high) == (0.0, 0.0, 0.0)
 
 
+@settings(max_examples=30, deadline=None)
+@given(st.lists(solves, min_size=2, max_size=2), st.integers(0, 2**32 - 1))
+def test_one_run_per_level_has_an_interval_only_over_levels(per_level, seed):
+    scores = run_scores_by_level(records("A", {"Basic": [per_level[0]], "Gap": [per_level[1]]}),
+                                 LEVELS)
+    rng = np.random.default_rng(seed)
+    fixed = auccess_estimate(scores, LEVELS, 1, 200, rng)  # one run: nothing to resample
+    over = auccess_estimate(scores, LEVELS, 1, 200, rng, resample="levels")
+    assert fixed.mean == over.mean and fixed.low == fixed.high == fixed.mean
+    level_means = sorted(scores[(level, 0)] for level in LEVELS)
+    assert level_means[0] - 1e-9 <= over.low <= over.mean <= over.high <= level_means[1] + 1e-9
+    with pytest.raises(ValueError, match="resample must be one of"):
+        auccess_estimate(scores, LEVELS, 1, 10, rng, resample="tasks")
+
+
 def test_paired_difference_needs_shared_runs():
     a = run_scores_by_level(records("A", {"Basic": [1], "Gap": [1]}), LEVELS)
     with pytest.raises(ValueError, match="share no seed run"):
