@@ -340,16 +340,23 @@ def phyre_summary(
         with _one_line_warnings():
             protocol = PhyreProtocol(setup, _folds(folds), tasks_per_template or None)
             records = _load(files)
-            rows = dict(p.split("=", 1) for p in per_fold or [] if "=" in p)
-            if len(rows) != len(per_fold or []) or any("{fold}" not in v for v in rows.values()):
-                raise BenchmarkError(f"--per-fold must be ROW=PATTERN with {{fold}} in PATTERN, "
-                                     f"got {per_fold}")
+            rows = _per_fold_rows(per_fold)
             if markdown:
                 _out.print(fold_markdown(records, protocol, rows), markup=False, soft_wrap=True)
             else:
                 _phyre_table(records, protocol, rows)
     except (BenchmarkError, ValueError) as err:
         raise _fail(str(err)) from None
+
+
+def _per_fold_rows(per_fold: list[str] | None) -> dict[str, str]:
+    r"""``--per-fold ROW=PATTERN`` options as ``{row: pattern}``; a one-line error for one
+    without ``=`` or without ``{fold}`` in its pattern."""
+    rows = dict(p.split("=", 1) for p in per_fold or [] if "=" in p)
+    if len(rows) != len(per_fold or []) or any("{fold}" not in v for v in rows.values()):
+        raise BenchmarkError(f"--per-fold must be ROW=PATTERN with {{fold}} in PATTERN, "
+                             f"got {per_fold}")
+    return rows
 
 
 @app.command("train-dynamics")
@@ -571,18 +578,28 @@ def stats(
         help="PHYRE: the protocol's tasks per test template (0: all).", min=0)] = 2,
     act_threshold: Annotated[float, typer.Option(
         help="PHYRE: the imagined score that counts as imagined solved.")] = 0.99,
+    per_fold: Annotated[list[str] | None, typer.Option(
+        help="PHYRE: NAME=PATTERN, one row of each fold's own model's runs (PATTERN with "
+             "{fold}, e.g. 'causal-pik, per-fold network=causal-pik-fold{fold}-net').")] = None,
 ) -> None:
     r"""Per-label statistics of stored runs: decision times (every attempt of every run) and,
     for PHYRE, where the attempts go (Markdown)."""
-    from pik_kernel.bench.stats import decision_markdown, decision_times, phyre_stats_markdown
+    from pik_kernel.bench.stats import (
+        decision_markdown,
+        decision_times,
+        merge_folds,
+        phyre_stats_markdown,
+    )
 
     try:
         with _one_line_warnings():
             records = _load(files)
             if _pairs_by_fold(family):
                 protocol = _protocol(setup, folds, tasks_per_template)
-                typer.echo(phyre_stats_markdown(records, protocol, act_threshold))
+                rows = _per_fold_rows(per_fold)
+                typer.echo(phyre_stats_markdown(records, protocol, act_threshold, rows))
                 typer.echo("\nDecision times\n")
+                records = merge_folds(records, rows, protocol.folds)
             typer.echo(decision_markdown(decision_times(records)))
     except (BenchmarkError, ValueError) as err:
         raise _fail(str(err)) from None

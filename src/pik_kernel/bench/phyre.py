@@ -194,16 +194,9 @@ def fold_auccess(records: Iterable[Mapping[str, Any]], protocol: PhyreProtocol,
         scores = [by_task[t] for t in protocol.fold_tasks(fold) if t in by_task]
         return float(np.mean(scores)) if scores else None
 
-    patterns = dict(per_fold or {})
-    owned = {p.format(fold=k) for p in patterns.values() for k in tasks.SEEDS}
-    rows: dict[str, dict[int, float | None]] = {
-        agent: {k: fold_score(by_task, k) for k in protocol.folds}
-        for agent, by_task in solves.items() if agent not in owned}
-    for row, pattern in patterns.items():
-        rows[row] = {k: fold_score(solves[pattern.format(fold=k)], k) for k in protocol.folds
-                     if pattern.format(fold=k) in solves}
-    return {agent: {k: v for k, v in per.items() if v is not None}
-            for agent, per in rows.items()}
+    scores = {row: {k: fold_score(by_task, k) for k, by_task in by_fold.items()}
+              for row, by_fold in _fold_rows(solves, protocol, per_fold).items()}
+    return {row: {k: v for k, v in per.items() if v is not None} for row, per in scores.items()}
 
 
 def _task_auccess(records: Iterable[Mapping[str, Any]],
@@ -257,7 +250,8 @@ def fold_paired_difference(records: Iterable[Mapping[str, Any]], protocol: Phyre
 
 def fold_bootstrap(records: Iterable[Mapping[str, Any]], protocol: PhyreProtocol,
                    max_attempts: int = 100, draws: int = 2000, seed: int = 0,
-                   level: float = 0.95) -> dict[str, tuple[float, float]]:
+                   level: float = 0.95,
+                   per_fold: Mapping[str, str] | None = None) -> dict[str, tuple[float, float]]:
     r"""``{label: (low, high)}``: a percentile bootstrap interval of the mean over folds of
     AUCCESS, resampling each fold's tasks with replacement (``draws`` times).
 
@@ -268,18 +262,35 @@ def fold_bootstrap(records: Iterable[Mapping[str, Any]], protocol: PhyreProtocol
         draws: bootstrap resamples.
         seed: the resampling's seed.
         level: the interval's coverage.
+        per_fold: rows whose fold ``K`` is the runs of a label pattern at ``K``, as for
+            :func:`fold_auccess`.
     """
     rng = np.random.default_rng(seed)
     out = {}
-    for label, by_task in _task_auccess(records, max_attempts).items():
+    for label, by_fold in _fold_rows(_task_auccess(records, max_attempts), protocol,
+                                     per_fold).items():
         folds = [np.array([by_task[t] for t in protocol.fold_tasks(k) if t in by_task])
-                 for k in protocol.folds]
+                 for k, by_task in by_fold.items()]
         folds = [f for f in folds if len(f)]
         means = [np.mean([f[rng.integers(len(f), size=len(f))].mean() for f in folds])
                  for _ in range(draws)]
         tail = 100 * (1 - level) / 2
         out[label] = (float(np.percentile(means, tail)), float(np.percentile(means, 100 - tail)))
     return out
+
+
+def _fold_rows(solves: Mapping[str, Mapping[str, float]], protocol: PhyreProtocol,
+               per_fold: Mapping[str, str] | None) -> dict[str, dict[int, Mapping[str, float]]]:
+    r"""``{row: {fold: {task: AUCCESS}}}``: every label's tasks for every fold, except labels a
+    ``per_fold`` pattern owns, whose fold ``K`` is its own row's fold ``K``."""
+    patterns = dict(per_fold or {})
+    owned = {p.format(fold=k) for p in patterns.values() for k in tasks.SEEDS}
+    rows = {label: {k: by_task for k in protocol.folds}
+            for label, by_task in solves.items() if label not in owned}
+    for row, pattern in patterns.items():
+        rows[row] = {k: solves[pattern.format(fold=k)] for k in protocol.folds
+                     if pattern.format(fold=k) in solves}
+    return rows
 
 
 def mean_std(values: Sequence[float]) -> tuple[float, float]:

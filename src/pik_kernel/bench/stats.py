@@ -20,7 +20,7 @@ import numpy as np
 from pik_kernel.bench.phyre import PhyreProtocol, fold_auccess, fold_bootstrap, mean_std
 
 __all__ = ["by_label", "decision_markdown", "decision_times", "imagination_markdown",
-           "mental_rollouts", "phyre_auccess_markdown", "phyre_stats_markdown",
+           "mental_rollouts", "merge_folds", "phyre_auccess_markdown", "phyre_stats_markdown",
            "rollouts_markdown", "template_markdown"]
 
 IMAGINED = re.compile(r"attempt (\d+): imagined score ([\d.]+)")
@@ -79,21 +79,37 @@ def mental_rollouts(record: Mapping[str, Any]) -> int:
     return total
 
 
-def phyre_auccess_markdown(records: list[Mapping[str, Any]], protocol: PhyreProtocol) -> str:
+def phyre_auccess_markdown(records: list[Mapping[str, Any]], protocol: PhyreProtocol,
+                           per_fold: Mapping[str, str] | None = None) -> str:
     r"""Per label: tasks run, and AUCCESS at 100 and at 10 attempts (mean and standard deviation
-    across folds, and the 95 % bootstrap interval of the mean, resampling each fold's tasks)."""
-    cells = {k: (fold_auccess(records, protocol, k), fold_bootstrap(records, protocol, k))
-             for k in (100, 10)}
+    across folds, and the 95 % bootstrap interval of the mean, resampling each fold's tasks).
+    ``per_fold`` makes one row of each fold's own model's runs (see
+    :func:`~pik_kernel.bench.phyre.fold_auccess`)."""
+    cells = {k: (fold_auccess(records, protocol, k, per_fold),
+                 fold_bootstrap(records, protocol, k, per_fold=per_fold)) for k in (100, 10)}
+    tasks_of = {label: {r["puzzle"] for r in recs}
+                for label, recs in by_label(merge_folds(records, per_fold, protocol.folds)).items()}
     lines = ["| agent | tasks | K=100: mean ± std | 95% CI | K=10: mean ± std | 95% CI |",
              "|---|---:|---:|---:|---:|---:|"]
-    for label, recs in by_label(records).items():
-        row = [label, str(len({r["puzzle"] for r in recs}))]
+    for label in cells[100][0]:
+        row = [label, str(len(tasks_of[label]))]
         for k in (100, 10):
             m, sd = mean_std(list(cells[k][0][label].values()))
             lo, hi = cells[k][1][label]
             row += [f"{m:.1f} ± {sd:.1f}", f"[{lo:.1f}, {hi:.1f}]"]
         lines.append("| " + " | ".join(row) + " |")
     return "\n".join(lines)
+
+
+def merge_folds(records: Iterable[Mapping[str, Any]], per_fold: Mapping[str, str] | None,
+                folds: Iterable[int]) -> list[Mapping[str, Any]]:
+    r"""The records with each ``per_fold`` pattern's labels (``causal-pik-fold{fold}-net`` at
+    each of ``folds``) renamed to its row's name, so that the per-episode tables pool the folds'
+    own models' runs (a task of two folds' test sets counts once per fold)."""
+    folds = list(folds)
+    owner = {pattern.format(fold=k): row for row, pattern in (per_fold or {}).items()
+             for k in folds}
+    return [{**r, "label": owner[_label(r)]} if _label(r) in owner else r for r in records]
 
 
 def template_markdown(records: list[Mapping[str, Any]]) -> str:
@@ -148,11 +164,15 @@ def rollouts_markdown(records: list[Mapping[str, Any]]) -> str:
 
 
 def phyre_stats_markdown(records: Iterable[Mapping[str, Any]], protocol: PhyreProtocol,
-                         act_threshold: float = 0.99) -> str:
-    r"""Every PHYRE table of this module, with their headings, as one Markdown text."""
+                         act_threshold: float = 0.99,
+                         per_fold: Mapping[str, str] | None = None) -> str:
+    r"""Every PHYRE table of this module, with their headings, as one Markdown text
+    (``per_fold``: rows of each fold's own model, :func:`merge_folds`)."""
     records = list(records)
+    auccess_table = phyre_auccess_markdown(records, protocol, per_fold)
+    records = merge_folds(records, per_fold, protocol.folds)
     return "\n".join([
-        phyre_auccess_markdown(records, protocol),
+        auccess_table,
         "\nPer template: solved within 100 attempts / at the first / median attempts to solve\n",
         template_markdown(records),
         f"\nImagination against reality (executed attempts; imagined score >= "

@@ -159,3 +159,24 @@ def test_stats_command(tmp_path):
     a = write(tmp_path / "a.jsonl.gz", records("A", {"Basic": [2, 1]}))
     out = runner.invoke(app, ["stats", str(a)])
     assert out.exit_code == 0 and "| A | 3 | 0.500 |" in out.output
+
+
+def test_per_fold_rows_pool_each_fold_s_own_runs():
+    from pik_kernel.auccess import auccess
+    from pik_kernel.bench.phyre import PhyreProtocol, fold_auccess
+    from pik_kernel.bench.stats import merge_folds, phyre_auccess_markdown
+
+    protocol = PhyreProtocol("cross", [0, 1], 1)
+    t0, t1 = protocol.fold_tasks(0)[0], protocol.fold_tasks(1)[0]
+    runs = [{"label": f"net{k}", "agent": "causal-pik", "puzzle": t, "seed": 0,
+             "attempts_to_solve": n, "attempts": []}
+            for k, t, n in ((0, t0, 1), (1, t1, None), (1, t0, 3))]
+    rows = {"net": "net{fold}"}
+    merged = merge_folds(runs, rows, protocol.folds)
+    assert [r["label"] for r in merged] == ["net", "net", "net"]
+    assert [r["label"] for r in runs] == ["net0", "net1", "net1"]  # the input is unchanged
+    per = fold_auccess(runs, protocol, 100, rows)
+    assert set(per) == {"net"}  # fold K reads only net{K}'s runs of fold K's tasks
+    fold1 = [0.0] + ([auccess([3], 100)] if t0 in protocol.fold_tasks(1) else [])
+    assert per["net"][0] == 100.0 and per["net"][1] == pytest.approx(np.mean(fold1))
+    assert "| net | 2 |" in phyre_auccess_markdown(runs, protocol, rows)
